@@ -1,0 +1,3 @@
+from rankorder.cli import main
+
+main()

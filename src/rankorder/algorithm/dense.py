@@ -1,0 +1,50 @@
+"""Baselines: the paper's dense accumulation and an order-aware dense baseline.
+
+``DenseBaseline`` sums each traversal's feature vectors and classifies by the
+nearest class centroid (Euclidean), as in the paper's tables. It is blind to
+contact order by construction. ``OrderedDenseBaseline`` concatenates the
+contacts in order before the same nearest-centroid rule: the fair, order-aware
+dense comparison.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rankorder.algorithm import validation as check
+
+
+class _NearestCentroid:
+    def _embed(self, traversals: np.ndarray) -> np.ndarray:  # (trials, k, n) -> (trials, d)
+        raise NotImplementedError
+
+    def fit(self, traversals: object, labels: object) -> "_NearestCentroid":
+        x = check.features(traversals, "traversals", ndim=3)
+        y = np.asarray(labels)
+        if y.shape != (x.shape[0],):
+            raise check.RankorderError(f"labels must have shape ({x.shape[0]},), got {y.shape}")
+        self.classes_ = np.unique(y)
+        if self.classes_.size == 0:
+            raise check.RankorderError("labels must name at least one class, got none")
+        z = self._embed(x)
+        self.centroids_ = np.stack([z[y == c].mean(axis=0) for c in self.classes_])
+        return self
+
+    def predict(self, traversals: object) -> np.ndarray:
+        z = self._embed(check.features(traversals, "traversals", ndim=3))
+        d = ((z[:, None, :] - self.centroids_[None]) ** 2).sum(-1)
+        return self.classes_[np.argmin(d, axis=1)]
+
+
+class DenseBaseline(_NearestCentroid):
+    """Summed feature vectors, nearest centroid (the paper's dense accumulation)."""
+
+    def _embed(self, traversals: np.ndarray) -> np.ndarray:
+        return traversals.sum(axis=1)
+
+
+class OrderedDenseBaseline(_NearestCentroid):
+    """Contacts concatenated in order, nearest centroid: dense, but order-aware."""
+
+    def _embed(self, traversals: np.ndarray) -> np.ndarray:
+        return traversals.reshape(traversals.shape[0], -1)

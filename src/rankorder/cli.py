@@ -1,0 +1,139 @@
+"""``rankorder``: the command line.
+
+User mistakes (a bad option, a bad file) print one line ``rankorder: error: ...``
+and exit 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from rankorder.errors import RankorderError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Rank-order temporal coding for sensorimotor object inference.")
+experiment_app = typer.Typer(no_args_is_help=True, help="Run one experiment and write DIR/<name>/.")
+app.add_typer(experiment_app, name="experiment")
+
+SEED = typer.Option(0, "--seed", help="Random seed.")
+TRIALS = typer.Option(200, "--trials", help="Test traversals per object.")
+TRAIN = typer.Option(50, "--train", help="Training traversals per object.")
+OUT = typer.Option(Path("results"), "--out", help="Output directory; results go to OUT/<experiment>/.")
+JSON = typer.Option(False, "--json", help="Print the result as JSON on stdout.")
+BACKEND = typer.Option("algorithm", "--backend", help="'algorithm' (host NumPy) or a simulator backend.")
+TARGET = typer.Option(None, "--target", help="Brian2 code-generation target (numpy, cython, cpp_standalone).")
+PRECISION = typer.Option(None, "--precision", help="Lava precision (floating, fixed).")
+SIMULATOR = typer.Option(None, "--simulator", help="PyNN simulator (nest, brian2).")
+NOISE_MODEL = typer.Option("feature", "--noise-model", help="feature (additive Gaussian) or multiplicative.")
+TIMING = typer.Option("relative", "--timing", help="STDP/score pairing times: relative (rank times) or absolute.")
+PROGRESS = typer.Option(True, "--progress/--no-progress", help="Progress bar on stderr.")
+
+
+def _options(seed, trials, train, backend, noise_model, timing, progress, json_out):
+    from rankorder.experiments.common import Options
+
+    return Options(seed=seed, trials=trials, train=train, backend=backend, noise_model=noise_model,
+                   timing=timing, progress=progress and not json_out and sys.stderr.isatty())
+
+
+def _backend_options(target, precision, simulator) -> dict:
+    given = {"target": target, "precision": precision, "simulator": simulator}
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def _finish(module, result: dict, out: Path, json_out: bool) -> Path:
+    from rankorder.experiments.common import write_outputs
+
+    d = write_outputs(out, module.NAME, result, module.table(result), lambda p: module.figure(result, p))
+    if json_out:
+        typer.echo(json.dumps(result, indent=2))
+    else:
+        typer.echo(module.table(result))
+        typer.echo(f"wrote {d}/")
+    return d
+
+
+@experiment_app.command("traversal")
+def experiment_traversal(seed: int = SEED, trials: int = TRIALS, train: int = TRAIN, out: Path = OUT,
+                         json_out: bool = JSON, sigma: float = typer.Option(0.05, "--sigma"),
+                         backend: str = BACKEND, target: Optional[str] = TARGET,
+                         precision: Optional[str] = PRECISION, simulator: Optional[str] = SIMULATOR,
+                         noise_model: str = NOISE_MODEL, timing: str = TIMING, progress: bool = PROGRESS):
+    """S-C-E vs E-C-S discrimination (paper: temporal 100 %, dense 51.2 %)."""
+    from rankorder.experiments import traversal
+
+    opts = _options(seed, trials, train, backend, noise_model, timing, progress, json_out)
+    _finish(traversal, traversal.run(opts, sigma, **_backend_options(target, precision, simulator)), out, json_out)
+
+
+@experiment_app.command("noise")
+def experiment_noise(seed: int = SEED, trials: int = TRIALS, train: int = TRAIN, out: Path = OUT,
+                     json_out: bool = JSON, repeats: int = typer.Option(5, "--repeats",
+                                                                       help="Runs per noise level."),
+                     backend: str = BACKEND, target: Optional[str] = TARGET, precision: Optional[str] = PRECISION,
+                     simulator: Optional[str] = SIMULATOR, noise_model: str = NOISE_MODEL, timing: str = TIMING,
+                     progress: bool = PROGRESS):
+    """Accuracy across sensor noise sigma = 0 ... 0.5 (paper Table 3)."""
+    from rankorder.experiments import noise
+
+    opts = _options(seed, trials, train, backend, noise_model, timing, progress, json_out)
+    _finish(noise, noise.run(opts, repeats=repeats, **_backend_options(target, precision, simulator)), out, json_out)
+
+
+@experiment_app.command("lambda")
+def experiment_lambda(seed: int = SEED, train: int = TRAIN, out: Path = OUT, json_out: bool = JSON,
+                      steps: int = typer.Option(300, "--steps"), alpha: float = typer.Option(0.001, "--alpha"),
+                      initial_lambda: float = typer.Option(0.5, "--initial-lambda"),
+                      sigma: float = typer.Option(0.05, "--sigma"), noise_model: str = NOISE_MODEL,
+                      timing: str = TIMING, progress: bool = PROGRESS):
+    """Convergence of the learnable lambda (paper Table 4: 0.30 / 0.60 / 0.87)."""
+    from rankorder.experiments import lambda_
+
+    opts = _options(seed, 1, train, "algorithm", noise_model, timing, progress, json_out)
+    _finish(lambda_, lambda_.run(opts, steps=steps, sigma=sigma, alpha=alpha, initial_lambda=initial_lambda),
+            out, json_out)
+
+
+@app.command("reproduce")
+def reproduce(out: Path = typer.Option(Path("results"), "--out"), seed: int = SEED, progress: bool = PROGRESS):
+    """Run the paper's three experiments and write OUT/REPORT.md with figures."""
+    from rankorder.experiments import reproduce as rep
+
+    path = rep.run(out, seed=seed, progress=progress and sys.stderr.isatty())
+    typer.echo(f"wrote {path}")
+
+
+def _usage_message(e: Exception) -> str:
+    msg = e.format_message() if hasattr(e, "format_message") else str(e)
+    param = getattr(e, "param", None)
+    opts = getattr(param, "opts", None)
+    if opts and opts[0] not in msg:
+        msg = f"invalid value for {opts[0]}: {msg}"
+    ctx = getattr(e, "ctx", None)
+    where = f"{ctx.command_path}: " if ctx is not None else ""
+    return (where + msg).replace("\n", " ")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: one-line errors and exit code 2 for user mistakes."""
+    command = typer.main.get_command(app)
+    try:
+        command.main(args=argv, prog_name="rankorder", standalone_mode=False)
+    except typer.Exit as e:
+        sys.exit(e.exit_code)
+    except typer.Abort:
+        sys.exit(130)
+    except typer.TyperException as e:  # click's usage errors, vendored by typer
+        print(f"rankorder: error: {_usage_message(e)}", file=sys.stderr)
+        sys.exit(2)
+    except RankorderError as e:
+        print(f"rankorder: error: {e}".replace("\n", " "), file=sys.stderr)
+        sys.exit(2)
+    except (BrokenPipeError, KeyboardInterrupt):
+        sys.exit(130)
+    sys.exit(0)

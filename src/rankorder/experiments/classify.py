@@ -1,0 +1,29 @@
+"""The temporal classifier an experiment runs, chosen by ``--backend``.
+
+``algorithm`` is the paper's host-side pipeline; every other name runs the
+spiking network of :mod:`rankorder.model` on that simulator backend.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rankorder.algorithm import TemporalClassifier
+from rankorder.experiments.common import Options
+
+
+def temporal_decisions(options: Options, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
+                       onsets: np.ndarray, **backend_options) -> dict:
+    """Train on ``train_x``, decide on ``test_x``. Returns ``{"pred": labels, ...}``.
+
+    For a network backend the result also has ``agreement_with_algorithm``.
+    """
+    algo = TemporalClassifier(timing=options.timing).fit(train_x, train_y, onsets)
+    algo_pred = algo.predict(test_x, onsets)
+    if options.backend == "algorithm":
+        return {"pred": algo_pred, "weights": algo.weights_}
+    from rankorder.experiments.network import network_decisions
+
+    out = network_decisions(options, train_x, train_y, test_x, onsets, **backend_options)
+    out["agreement_with_algorithm"] = float(np.mean(out["pred"] == algo_pred))
+    return out

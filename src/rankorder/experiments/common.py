@@ -1,0 +1,86 @@
+"""Shared pieces of the synthetic experiments: options, noise, output files."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from rankorder import io
+from rankorder.algorithm import validation as check
+
+NOISE_MODELS = ("feature", "multiplicative")
+
+
+@dataclass(frozen=True)
+class Options:
+    """What every synthetic experiment takes from the command line."""
+
+    seed: int = 0
+    trials: int = 200          # test traversals per object
+    train: int = 50            # training traversals per object
+    backend: str = "algorithm"
+    noise_model: str = "feature"
+    timing: str = "relative"
+    progress: bool = False
+
+    def __post_init__(self) -> None:
+        check.count(self.seed, "seed", minimum=0)
+        check.count(self.trials, "trials")
+        check.count(self.train, "train")
+        from rankorder import backends
+
+        if self.backend != "algorithm" and self.backend not in backends.names():
+            known = ", ".join(("algorithm",) + backends.names())
+            raise check.RankorderError(f"backend must be one of {known}, got {self.backend!r}")
+        if self.noise_model not in NOISE_MODELS:
+            raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {self.noise_model!r}")
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("progress")
+        return d
+
+
+def add_noise(x: np.ndarray, sigma: float, model: str, rng: np.random.Generator) -> np.ndarray:
+    """``feature``: x + N(0, sigma) clipped at 0; ``multiplicative``: x * exp(N(0, sigma))."""
+    sigma = check.in_range(sigma, "sigma", 0.0, np.inf, hi_open=True)
+    z = rng.standard_normal(x.shape)
+    if model == "feature":
+        return np.clip(x + sigma * z, 0.0, None)
+    if model == "multiplicative":
+        return x * np.exp(sigma * z)
+    raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {model!r}")
+
+
+def write_outputs(out: str | Path, name: str, result: dict, table: str,
+                  figure: Callable[[Path], None]) -> Path:
+    """``out/name/{result.json, table.md, name.png}``, each written atomically."""
+    d = Path(out) / name
+    d.mkdir(parents=True, exist_ok=True)
+    io.atomic_write(d / f"{name}.png", figure)
+    io.write_text(d / "table.md", table)
+    io.write_json(d / "result.json", result)
+    return d
+
+
+def pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f} %"
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt

@@ -1,0 +1,52 @@
+"""The paper's synthetic objects (Section 4.2) and noisy traversals of them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rankorder.algorithm import validation as check
+from rankorder.experiments.common import add_noise
+
+#: Section 4.2's surface features: smooth flat, curved junction, sharp edge.
+FEATURES = {
+    "S": np.array([0.9, 0.2, 0.1]),
+    "C": np.array([0.2, 0.8, 0.2]),
+    "E": np.array([0.1, 0.2, 0.9]),
+}
+
+#: Default time between contact onsets (s): longer than a packet (tau_base = 10 ms),
+#: inside the STDP window (tau = 20 ms).
+CONTACT_PERIOD = 0.020
+
+
+@dataclass(frozen=True)
+class SyntheticObject:
+    name: str
+    contacts: str  # e.g. "SCE": the features met on a left-to-right sweep
+
+    def features(self) -> np.ndarray:
+        try:
+            return np.stack([FEATURES[c] for c in self.contacts])
+        except KeyError as e:
+            raise check.RankorderError(f"unknown feature {e.args[0]!r} in object {self.name!r}; "
+                                       f"known: {sorted(FEATURES)}") from None
+
+
+TRAVERSAL_OBJECTS = (SyntheticObject("A (S-C-E)", "SCE"), SyntheticObject("B (E-C-S)", "ECS"))
+LAMBDA_OBJECTS = (SyntheticObject("uniform (S-S-S)", "SSS"), SyntheticObject("moderate (S-C-S)", "SCS"),
+                  SyntheticObject("complex (S-C-E)", "SCE"))
+
+
+def onsets(k: int, period: float = CONTACT_PERIOD) -> np.ndarray:
+    return period * np.arange(k, dtype=float)
+
+
+def dataset(objects: tuple[SyntheticObject, ...], sigma: float, trials: int, rng: np.random.Generator,
+            noise_model: str = "feature") -> tuple[np.ndarray, np.ndarray]:
+    """``trials`` noisy traversals per object: (len(objects) * trials, k, n) and labels."""
+    xs = [add_noise(np.broadcast_to(o.features(), (trials,) + o.features().shape), sigma, noise_model, rng)
+          for o in objects]
+    y = np.repeat(np.arange(len(objects)), trials)
+    return np.concatenate(xs), y

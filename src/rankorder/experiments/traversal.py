@@ -1,0 +1,104 @@
+"""Experiment 1 (paper Section 6, Prediction 3): S-C-E vs E-C-S traversal discrimination."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rankorder.algorithm import DenseBaseline, OrderedDenseBaseline
+from rankorder.experiments import paper
+from rankorder.experiments.classify import temporal_decisions
+from rankorder.experiments.common import Options, markdown_table, pct, pyplot
+from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset, onsets
+
+NAME = "traversal"
+
+
+def evaluate(options: Options, sigma: float, rng: np.random.Generator, **backend_options) -> dict:
+    """Train and test every classifier at one noise level."""
+    train_x, train_y = dataset(TRAVERSAL_OBJECTS, sigma, options.train, rng, options.noise_model)
+    test_x, test_y = dataset(TRAVERSAL_OBJECTS, sigma, options.trials, rng, options.noise_model)
+    on = onsets(train_x.shape[1])
+    temporal = temporal_decisions(options, train_x, train_y, test_x, on, **backend_options)
+    preds = {
+        "temporal": temporal["pred"],
+        "dense": DenseBaseline().fit(train_x, train_y).predict(test_x),
+        "ordered_dense": OrderedDenseBaseline().fit(train_x, train_y).predict(test_x),
+    }
+    out = {f"{k}_accuracy": float(np.mean(p == test_y)) for k, p in preds.items()}
+    out["per_object"] = {o.name: {k: float(np.mean(p[test_y == c] == c)) for k, p in preds.items()}
+                         for c, o in enumerate(TRAVERSAL_OBJECTS)}
+    if "agreement_with_algorithm" in temporal:
+        out["agreement_with_algorithm"] = temporal["agreement_with_algorithm"]
+    out["_weights"] = temporal.get("weights")
+    return out
+
+
+def run(options: Options, sigma: float = 0.05, **backend_options) -> dict:
+    rng = np.random.default_rng(options.seed)
+    r = evaluate(options, sigma, rng, **backend_options)
+    weights = r.pop("_weights")
+    result = {"experiment": NAME, "options": options.as_dict(), "sigma": sigma, **r, "paper": paper.TRAVERSAL}
+    if weights is not None:
+        result["weights"] = np.asarray(weights).tolist()
+    return result
+
+
+def table(result: dict) -> str:
+    p = paper.TRAVERSAL
+    rows = [[name, pct(v["dense"]), pct(p["per_object"][name]["dense"]), pct(v["ordered_dense"]),
+             pct(v["temporal"]), pct(p["per_object"][name]["temporal"])]
+            for name, v in result["per_object"].items()]
+    rows.append(["Overall", pct(result["dense_accuracy"]), pct(p["dense_accuracy"]),
+                 pct(result["ordered_dense_accuracy"]), pct(result["temporal_accuracy"]),
+                 pct(p["temporal_accuracy"])])
+    t = markdown_table(["Object", "Dense (ours)", "Dense (paper)", "Ordered dense (ours)", "Temporal (ours)",
+                        "Temporal (paper)"], rows)
+    o = result["options"]
+    note = (f"\nsigma = {result['sigma']}, {o['train']} training and {o['trials']} test traversals per object, "
+            f"seed {o['seed']}, backend `{o['backend']}`, timing `{o['timing']}`, noise `{o['noise_model']}`. "
+            "Dense sums are identical for both objects, so the dense baseline is at chance by construction; "
+            "the ordered-dense baseline (contacts concatenated in order) is the fair comparison.\n")
+    if "agreement_with_algorithm" in result:
+        note += f"\nAgreement of the network's decisions with the algorithm's: {pct(result['agreement_with_algorithm'])}.\n"
+    return t + note
+
+
+def figure(result: dict, path: Path) -> None:
+    plt = pyplot()
+    names = list(result["per_object"]) + ["Overall"]
+    ours_t = [result["per_object"][n]["temporal"] for n in names[:-1]] + [result["temporal_accuracy"]]
+    ours_d = [result["per_object"][n]["dense"] for n in names[:-1]] + [result["dense_accuracy"]]
+    ours_o = [result["per_object"][n]["ordered_dense"] for n in names[:-1]] + [result["ordered_dense_accuracy"]]
+    p = paper.TRAVERSAL
+    pap_t = [p["per_object"][n]["temporal"] for n in names[:-1]] + [p["temporal_accuracy"]]
+    pap_d = [p["per_object"][n]["dense"] for n in names[:-1]] + [p["dense_accuracy"]]
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(1, 2 if "weights" in result else 1, figsize=(11 if "weights" in result else 6, 3.6),
+                           squeeze=False)
+    a = ax[0, 0]
+    w = 0.16
+    for i, (vals, label, hatch) in enumerate([(ours_t, "temporal (ours)", ""), (pap_t, "temporal (paper)", "//"),
+                                              (ours_d, "dense (ours)", ""), (pap_d, "dense (paper)", "//"),
+                                              (ours_o, "ordered dense (ours)", "")]):
+        a.bar(x + (i - 2) * w, vals, w, label=label, hatch=hatch, color=f"C{i // 2 if i < 4 else 2}",
+              alpha=0.6 if hatch else 1.0)
+    a.axhline(0.5, color="grey", lw=0.8, ls=":")
+    a.set_xticks(x, names)
+    a.set_ylim(0, 1.05)
+    a.set_ylabel("accuracy")
+    a.set_title(f"Traversal discrimination, sigma = {result['sigma']}")
+    a.legend(fontsize=7, loc="lower right")
+    if "weights" in result:
+        W = np.asarray(result["weights"])
+        b = ax[0, 1]
+        lim = np.abs(W).max() or 1.0
+        b.imshow(np.concatenate([W[0], np.full((W.shape[1], 1), np.nan), W[1]], axis=1), cmap="RdBu_r",
+                 vmin=-lim, vmax=lim)
+        b.set_title("learned W: A (left), B (right); rows pre S,C,E")
+        b.set_xticks([])
+        b.set_yticks(range(W.shape[1]), ["N_smooth", "N_curved", "N_edge"][: W.shape[1]])
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,48 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def rankorder(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "rankorder", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_traversal_json_and_files(tmp_path):
+    p = rankorder("experiment", "traversal", "--trials", "30", "--train", "10", "--out", str(tmp_path), "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert r["temporal_accuracy"] >= 0.9 and "dense_accuracy" in r and "per_object" in r
+    d = tmp_path / "traversal"
+    assert json.loads((d / "result.json").read_text()) == r
+    assert (d / "traversal.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Temporal (paper)" in (d / "table.md").read_text()
+    assert not list(d.glob(".*tmp"))
+
+
+def test_reproduce_writes_report(tmp_path):
+    p = rankorder("reproduce", "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    report = (tmp_path / "REPORT.md").read_text()
+    for name in ("traversal", "noise", "lambda"):
+        assert f"({name}/{name}.png)" in report
+        assert (tmp_path / name / f"{name}.png").exists()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["experiment", "traversal", "--trials", "-3"], "trials must be >= 1, got -3"),
+    (["experiment", "traversal", "--trials", "abc"], "--trials"),
+    (["experiment", "noise", "--train", "0"], "train"),
+    (["experiment", "lambda", "--alpha", "2"], "alpha"),
+    (["experiment", "traversal", "--backend", "nope"], "backend"),
+    (["experiment", "traversal", "--sigma", "-1"], "sigma"),
+    (["experiment", "nope"], "No such command"),
+])
+def test_user_mistakes_exit_2_with_one_line(args, fragment, tmp_path):
+    p = rankorder(*args, "--out", str(tmp_path)) if args[1] != "nope" else rankorder(*args)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in p.stderr
+    assert fragment in lines[0]
+    assert not list(tmp_path.rglob("result.json"))
