@@ -119,8 +119,19 @@ def _usage_message(e: Exception) -> str:
     return (where + msg).replace("\n", " ")
 
 
+def _load_command_modules() -> None:
+    import importlib
+    import pkgutil
+
+    from rankorder import commands
+
+    for mod in sorted(m.name for m in pkgutil.iter_modules(commands.__path__)):
+        importlib.import_module(f"rankorder.commands.{mod}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors and exit code 2 for user mistakes."""
+    _load_command_modules()
     command = typer.main.get_command(app)
     try:
         command.main(args=argv, prog_name="rankorder", standalone_mode=False)
