@@ -13,7 +13,9 @@ import importlib.util
 from rankorder.errors import BackendUnavailable, RankorderError
 
 #: name -> (module path, package needed, pip requirement to install)
-REGISTRY: dict[str, tuple[str, str | None, str | None]] = {}
+REGISTRY: dict[str, tuple[str, str | None, str | None]] = {
+    "numpy": ("rankorder.backends.numpy", None, None),
+}
 
 
 def names() -> tuple[str, ...]:

@@ -1,0 +1,125 @@
+"""The Backend protocol every simulator implements, and the Result of a run.
+
+``backend.compile(network, **settings)`` returns a compiled network whose
+``run(steps, stimulus, learning, bias, record_weights)`` simulates one run
+per docs/semantics.md and returns a :class:`Result`. Every run starts from
+rest; plastic weights persist from run to run inside the compiled network.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Protocol
+
+import numpy as np
+
+from rankorder.errors import RankorderError
+from rankorder.model import Network, decide
+
+CONFORMANCE_LEVELS = ("exact", "statistical")
+
+
+@dataclass
+class Result:
+    """What one run produced.
+
+    ``spikes[pop]``: int array (n_spikes, 3) of (trial, step, neuron), sorted;
+    for every population and input. ``weights[proj]``: plastic weights at the
+    end of the run (pre, post). ``weight_history[proj]``: (steps, pre, post)
+    when recorded.
+    """
+
+    network: Network
+    steps: int
+    trials: int
+    spikes: dict[str, np.ndarray]
+    weights: dict[str, np.ndarray] = field(default_factory=dict)
+    weight_history: dict[str, np.ndarray] | None = None
+    backend: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def raster(self, pop: str) -> np.ndarray:
+        """Boolean (trials, steps, size) raster of one population's spikes."""
+        out = np.zeros((self.trials, self.steps, self.network.size(pop)), dtype=bool)
+        s = self.spikes[pop]
+        out[s[:, 0], s[:, 1], s[:, 2]] = True
+        return out
+
+    def counts(self, pop: str) -> np.ndarray:
+        """Spike count per (trial, neuron)."""
+        out = np.zeros((self.trials, self.network.size(pop)), dtype=np.int64)
+        s = self.spikes[pop]
+        np.add.at(out, (s[:, 0], s[:, 2]), 1)
+        return out
+
+    def decisions(self) -> np.ndarray:
+        """One class per trial (-1: none), read from the readout population's spikes by its declared rule."""
+        if self.network.readout is None:
+            raise RankorderError(f"network {self.network.name!r} declares no readout")
+        return decide(self.raster(self.network.readout.population), self.network.readout)
+
+    def spike_set(self) -> set[tuple[str, int, int, int]]:
+        return {(pop, int(b), int(k), int(i)) for pop, s in self.spikes.items() for b, k, i in s}
+
+    def to_neo(self):
+        from rankorder.backends.neo_io import result_to_block
+
+        return result_to_block(self)
+
+    def write_nix(self, path) -> None:
+        from rankorder.backends.neo_io import write_nix
+
+        write_nix(self, path)
+
+
+def spikes_from_raster(raster: np.ndarray) -> np.ndarray:
+    """(trials, steps, n) bool -> sorted (n_spikes, 3) int array of (trial, step, neuron)."""
+    return np.argwhere(raster).astype(np.int64)
+
+
+class Compiled(Protocol):
+    network: Network
+
+    def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
+            learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
+            record_weights: bool = False) -> Result: ...
+
+    @property
+    def weights(self) -> dict[str, np.ndarray]: ...
+
+    def set_weights(self, weights: Mapping[str, np.ndarray]) -> None: ...
+
+
+class Backend(Protocol):
+    name: str
+    conformance: str  # "exact" or "statistical"; see tests/conformance/levels.py
+
+    def compile(self, network: Network, **settings: Any) -> Compiled: ...
+
+
+def learning_switches(network: Network, learning: bool | Mapping[str, bool]) -> dict[str, bool]:
+    """Normalise ``learning`` to {plastic projection: on/off}."""
+    names = [p.name for p in network.plastic]
+    if isinstance(learning, bool):
+        return {n: learning for n in names}
+    unknown = set(learning) - set(names)
+    if unknown:
+        raise RankorderError(f"learning names projections that are not plastic: {sorted(unknown)}")
+    return {n: bool(learning.get(n, False)) for n in names}
+
+
+def run_biases(network: Network, bias: Mapping[str, np.ndarray] | None, trials: int) -> dict[str, np.ndarray]:
+    """Per population (trials, size) biases: the model's, replaced where ``bias`` names a population."""
+    bias = dict(bias or {})
+    pops = {p.name: p for p in network.populations}
+    unknown = set(bias) - set(pops)
+    if unknown:
+        raise RankorderError(f"bias names unknown populations {sorted(unknown)}")
+    out = {}
+    for name, p in pops.items():
+        b = np.asarray(bias.get(name, p.bias), dtype=float)
+        try:
+            out[name] = np.broadcast_to(b, (trials, p.size))
+        except ValueError:
+            raise RankorderError(f"bias for {name!r} must broadcast to ({trials}, {p.size}), got {b.shape}") from None
+    return out

@@ -1,0 +1,47 @@
+"""The synthetic experiments on the spiking network (``--backend numpy|brian2|...``).
+
+One network is compiled once per experiment run and serves every trial:
+one learning run per class (its traversals back to back, teacher bias on),
+then one batched test run with learning off. The decision is read from the
+accumulator population's spikes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rankorder import backends
+from rankorder.errors import RankorderError
+from rankorder.experiments.common import Options
+from rankorder.model.traversal import (detector, params_of, plastic, teacher_bias, test_stimulus, training_stimulus,
+                                       traversal_network)
+
+
+def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray):
+    """Train ``compiled`` (a compiled traversal network) class by class, then run the test batch."""
+    net = compiled.network
+    for c in range(params_of(net).n_classes):
+        stim, steps = training_stimulus(net, train_x[train_y == c])
+        compiled.run(steps, stim, learning=True, bias=teacher_bias(net, c))
+    stim, steps = test_stimulus(net, test_x)
+    return compiled.run(steps, stim, learning=False)
+
+
+def class_weights(net, weights: dict[str, np.ndarray]) -> np.ndarray:
+    """(classes, n, n): the learned weight of previous-packet neuron i onto feature j's detectors."""
+    p = params_of(net)
+    return np.stack([weights[plastic(c)][:, :: p.levels] for c in range(p.n_classes)])
+
+
+def network_decisions(options: Options, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
+                      onsets: np.ndarray, **backend_options) -> dict:
+    if options.timing != "relative":
+        raise RankorderError(f"the network form implements the relative-timing reading; got timing "
+                             f"{options.timing!r} with backend {options.backend!r}")
+    classes = np.unique(train_y)
+    if not np.array_equal(classes, np.arange(classes.size)):
+        raise RankorderError(f"network experiments need labels 0..C-1, got {classes.tolist()}")
+    net = traversal_network(train_x.shape[2], classes.size, contacts=train_x.shape[1])
+    compiled = backends.get(options.backend).compile(net, **backend_options)
+    result = train_and_test(compiled, train_x, train_y, test_x)
+    return {"pred": result.decisions(), "weights": class_weights(net, compiled.weights), "result": result}

@@ -1,0 +1,167 @@
+"""The declarative network: populations, inputs, projections, and how a decision is read."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rankorder.errors import RankorderError
+from rankorder.model import _checks as check
+from rankorder.model.populations import LIF, Input, LatencyInput, SpikeInput
+from rankorder.model.projections import Projection
+
+RULES = ("first_spike", "most_spikes")
+TIES = ("lowest_index", "none")
+
+
+def leak_from_lambda(lam: float, contact_period: float, dt: float) -> float:
+    """``dv`` such that the voltage keeps the fraction ``lam`` of itself over one contact period."""
+    return 1.0 - lam ** (dt / contact_period)
+
+
+@dataclass(frozen=True)
+class Readout:
+    """Declares the accumulator population (one neuron per class) and its decision rule.
+
+    ``first_spike``: the class whose neuron fires first; ``most_spikes``: the
+    class with most spikes. ``tie``: ``lowest_index`` picks the lowest class
+    among the tied ones, ``none`` returns -1. No spike at all gives -1.
+    The accumulator's voltage keeps the fraction ``lam`` over each
+    ``contact_period`` (its ``dv`` must equal ``leak_from_lambda``).
+    """
+
+    population: str
+    lam: float = 1.0
+    contact_period: float = 0.060
+    rule: str = "first_spike"
+    tie: str = "lowest_index"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lam", check.real(self.lam, "readout lam", 0.0, 1.0))
+        object.__setattr__(self, "contact_period", check.positive(self.contact_period, "readout contact_period"))
+        if self.rule not in RULES:
+            raise RankorderError(f"readout rule must be one of {RULES}, got {self.rule!r}")
+        if self.tie not in TIES:
+            raise RankorderError(f"readout tie must be one of {TIES}, got {self.tie!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Network:
+    """A spiking network as pure data. ``dt`` in seconds (default 1 ms)."""
+
+    populations: tuple[LIF, ...]
+    inputs: tuple[Input, ...] = ()
+    projections: tuple[Projection, ...] = ()
+    readout: Readout | None = None
+    dt: float = 0.001
+    name: str = "network"
+    metadata: tuple[tuple[str, str], ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", check.positive(self.dt, "network dt"))
+        object.__setattr__(self, "populations", tuple(self.populations))
+        object.__setattr__(self, "inputs", tuple(self.inputs))
+        object.__setattr__(self, "metadata", tuple((str(k), str(v)) for k, v in dict(self.metadata).items()))
+        for p in self.populations:
+            if not isinstance(p, LIF):
+                raise RankorderError(f"populations must be LIF, got {type(p).__name__} {getattr(p, 'name', p)!r}")
+        for i in self.inputs:
+            if not isinstance(i, (LatencyInput, SpikeInput)):
+                raise RankorderError(f"inputs must be LatencyInput or SpikeInput, got {type(i).__name__}")
+        names = [p.name for p in self.populations] + [i.name for i in self.inputs]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise RankorderError(f"population names must be unique, got duplicates {sorted(dup)}")
+        sizes = {p.name: p.size for p in self.populations} | {i.name: i.size for i in self.inputs}
+        lif = {p.name for p in self.populations}
+        projs, seen = [], set()
+        for pr in self.projections:
+            if pr.name in seen:
+                raise RankorderError(f"projection names must be unique, got {pr.name!r} twice")
+            seen.add(pr.name)
+            if pr.pre not in sizes:
+                raise RankorderError(f"projection {pr.name!r}: unknown population {pr.pre!r} (pre); known: {names}")
+            if pr.post not in lif:
+                raise RankorderError(f"projection {pr.name!r}: unknown LIF population {pr.post!r} (post); "
+                                     f"known: {sorted(lif)}")
+            shape = (sizes[pr.pre], sizes[pr.post])
+            if pr.shape is None:
+                pr = dataclasses.replace(pr, weights=np.full(shape, float(pr.weights)), shape=shape)
+            elif pr.shape != shape:
+                raise RankorderError(f"projection {pr.name!r}: weights have shape {pr.shape}, but {pr.pre!r} -> "
+                                     f"{pr.post!r} needs {shape}")
+            projs.append(pr)
+        object.__setattr__(self, "projections", tuple(projs))
+        if self.readout is not None:
+            r = self.readout
+            if r.population not in lif:
+                raise RankorderError(f"readout: unknown LIF population {r.population!r}; known: {sorted(lif)}")
+            dv = leak_from_lambda(r.lam, r.contact_period, self.dt)
+            got = self.population(r.population).dv
+            if not math.isclose(got, dv, rel_tol=1e-12, abs_tol=1e-15):
+                raise RankorderError(f"readout: population {r.population!r} has dv = {got!r}, but lam = {r.lam} "
+                                     f"per contact period {r.contact_period} s needs dv = {dv!r}")
+        for i in self.inputs:
+            if isinstance(i, SpikeInput):
+                for row in i.spike_times:
+                    steps = [self.step_of(t) for t in row]
+                    if len(set(steps)) != len(steps):
+                        raise RankorderError(f"input {i.name!r}: two spikes of one neuron fall in one step "
+                                             f"(dt = {self.dt} s)")
+
+    # lookup ---------------------------------------------------------------------------------------------
+    def population(self, name: str) -> LIF:
+        for p in self.populations:
+            if p.name == name:
+                return p
+        raise RankorderError(f"unknown population {name!r}; known: {[p.name for p in self.populations]}")
+
+    def input(self, name: str) -> Input:
+        for i in self.inputs:
+            if i.name == name:
+                return i
+        raise RankorderError(f"unknown input {name!r}; known: {[i.name for i in self.inputs]}")
+
+    def projection(self, name: str) -> Projection:
+        for p in self.projections:
+            if p.name == name:
+                return p
+        raise RankorderError(f"unknown projection {name!r}; known: {[p.name for p in self.projections]}")
+
+    def size(self, name: str) -> int:
+        for p in self.populations + self.inputs:
+            if p.name == name:
+                return p.size
+        raise RankorderError(f"unknown population {name!r}")
+
+    @property
+    def plastic(self) -> tuple[Projection, ...]:
+        return tuple(p for p in self.projections if p.plasticity is not None)
+
+    def step_of(self, t: float) -> int:
+        """The step of a spike at time ``t`` (seconds): ``round(t / dt)``."""
+        return int(round(t / self.dt))
+
+    def with_weights(self, weights: dict[str, np.ndarray]) -> "Network":
+        """A copy whose named projections carry the given (e.g. trained) weights."""
+        unknown = set(weights) - {p.name for p in self.projections}
+        if unknown:
+            raise RankorderError(f"with_weights: unknown projections {sorted(unknown)}")
+        projs = tuple(dataclasses.replace(p, weights=np.asarray(weights[p.name], float)) if p.name in weights else p
+                      for p in self.projections)
+        return dataclasses.replace(self, projections=projs)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Network):
+            return False
+        return (self.dt == other.dt and self.name == other.name and self.readout == other.readout
+                and self.metadata == other.metadata and self.inputs == other.inputs
+                and len(self.populations) == len(other.populations)
+                and all(a == b for a, b in zip(self.populations, other.populations))
+                and len(self.projections) == len(other.projections)
+                and all(a == b for a, b in zip(self.projections, other.projections)))
+
+    __hash__ = None  # type: ignore[assignment]
