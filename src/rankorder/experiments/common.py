@@ -60,6 +60,11 @@ def write_outputs(out: str | Path, name: str, result: dict, table: str,
     """``out/name/{result.json, table.md, name.png}``, each written atomically."""
     d = Path(out) / name
     d.mkdir(parents=True, exist_ok=True)
+    trained = result.pop("_trained_network", None)
+    if trained is not None:  # a network run: its directory is a run directory
+        from rankorder.runs import write_network
+
+        write_network(d, trained)
     io.atomic_write(d / f"{name}.png", figure)
     io.write_text(d / "table.md", table)
     io.write_json(d / "result.json", result)

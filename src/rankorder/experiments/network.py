@@ -44,4 +44,5 @@ def network_decisions(options: Options, train_x: np.ndarray, train_y: np.ndarray
     net = traversal_network(train_x.shape[2], classes.size, contacts=train_x.shape[1])
     compiled = backends.get(options.backend).compile(net, **backend_options)
     result = train_and_test(compiled, train_x, train_y, test_x)
-    return {"pred": result.decisions(), "weights": class_weights(net, compiled.weights), "result": result}
+    return {"pred": result.decisions(), "weights": class_weights(net, compiled.weights), "result": result,
+            "trained": net.with_weights(compiled.weights)}

@@ -32,6 +32,7 @@ def evaluate(options: Options, sigma: float, rng: np.random.Generator, **backend
     if "agreement_with_algorithm" in temporal:
         out["agreement_with_algorithm"] = temporal["agreement_with_algorithm"]
     out["_weights"] = temporal.get("weights")
+    out["_trained"] = temporal.get("trained")
     return out
 
 
@@ -39,9 +40,12 @@ def run(options: Options, sigma: float = 0.05, **backend_options) -> dict:
     rng = np.random.default_rng(options.seed)
     r = evaluate(options, sigma, rng, **backend_options)
     weights = r.pop("_weights")
+    trained = r.pop("_trained")
     result = {"experiment": NAME, "options": options.as_dict(), "sigma": sigma, **r, "paper": paper.TRAVERSAL}
     if weights is not None:
         result["weights"] = np.asarray(weights).tolist()
+    if trained is not None:
+        result["_trained_network"] = trained  # written as network.json by write_outputs, not into JSON
     return result
 
 

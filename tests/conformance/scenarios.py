@@ -1,0 +1,108 @@
+"""Conformance scenarios: a network and a sequence of runs, simulated on every backend.
+
+Each scenario returns (network, runs); a run is the keyword arguments of
+``compiled.run``. Runs follow one another on the same compiled network, so
+weights learned in one run carry into the next.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rankorder.model import LIF, STDP, Network, Projection, SpikeInput, traversal_network
+from rankorder.model.traversal import teacher_bias, test_stimulus, training_stimulus
+
+
+def _raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) -> np.ndarray:
+    r = np.zeros((trials, steps, n), dtype=bool)
+    for k, i in spikes:
+        r[:, k, i] = True
+    return r
+
+
+def single_lif():
+    net = Network((LIF("n", 1, du=0.5, dv=0.2, vth=1.0),), (SpikeInput("in", 1),),
+                  (Projection("p", "in", "n", "all_to_all", 0.6),))
+    return net, [dict(steps=30, stimulus={"in": _raster(30, 1, [(1, 0), (2, 0), (3, 0), (10, 0), (20, 0)])})]
+
+
+def delays_and_inhibition():
+    net = Network((LIF("a", 2, du=1.0, dv=1.0, vth=0.5), LIF("b", 2, du=0.3, dv=0.1, vth=0.8, bias=[0.0, 0.05])),
+                  (SpikeInput("in", 2),),
+                  (Projection("e", "in", "a", "one_to_one", 1.0, delay=1),
+                   Projection("d", "a", "b", "all_to_all", np.array([[0.5, 0.2], [0.3, 0.9]]), delay=4),
+                   Projection("i", "in", "b", "one_to_one", 0.4, delay=7, sign="inhibitory")))
+    stim = _raster(40, 2, [(0, 0), (3, 1), (5, 0), (6, 1), (20, 0), (21, 1), (22, 0)], trials=3)
+    stim[1] = np.roll(stim[1], 2, axis=0)
+    return net, [dict(steps=40, stimulus={"in": stim})]
+
+
+def refractory_and_reset():
+    net = Network((LIF("r", 1, du=0.0, dv=0.0, vth=1.0, bias=0.4, refractory=3),
+                   LIF("z", 1, du=0.0, dv=0.5, vth=3.0, bias=0.2, reset_interval=7, reset_offset=2)),
+                  (SpikeInput("in", 1),), (Projection("p", "in", "z", "all_to_all", 0.5),))
+    return net, [dict(steps=30, stimulus={"in": _raster(30, 1, [(1, 0), (4, 0), (9, 0)])})]
+
+
+def stdp_pairs():
+    """Pre/post pairs at several lags, a coincident pair, and bounds."""
+    stdp = STDP(A_plus=0.1, A_minus=0.12, tau_plus=0.004, tau_minus=0.006, w_min=0.0, w_max=0.5)
+    net = Network((LIF("post", 2, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("pre", 3), SpikeInput("teach", 2)),
+                  (Projection("w", "pre", "post", "all_to_all", 0.2, plasticity=stdp),
+                   Projection("t", "teach", "post", "one_to_one", 1.0)))
+    pre = _raster(40, 3, [(2, 0), (5, 1), (9, 2), (15, 0), (15, 1), (30, 2)])
+    teach = _raster(40, 2, [(3, 0), (8, 1), (14, 0), (14, 1), (25, 0)])
+    return net, [dict(steps=40, stimulus={"pre": pre, "teach": teach}, learning=True, record_weights=True),
+                 dict(steps=40, stimulus={"pre": pre, "teach": teach}, learning=False)]
+
+
+def traversal_small():
+    """The traversal network: one learning run per class, then a batch of test trials."""
+    from rankorder.experiments.common import add_noise
+    from rankorder.experiments.objects import TRAVERSAL_OBJECTS
+
+    rng = np.random.default_rng(7)
+    net = traversal_network(3, 2, levels=8)
+    runs = []
+    for c, obj in enumerate(TRAVERSAL_OBJECTS):
+        x = add_noise(np.broadcast_to(obj.features(), (3, 3, 3)), 0.05, "feature", rng)
+        stim, steps = training_stimulus(net, x)
+        runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=teacher_bias(net, c)))
+    x = np.concatenate([add_noise(np.broadcast_to(o.features(), (4, 3, 3)), 0.1, "feature", rng)
+                        for o in TRAVERSAL_OBJECTS])
+    stim, steps = test_stimulus(net, x)
+    runs.append(dict(steps=steps, stimulus=stim))
+    return net, runs
+
+
+HAND = {"single_lif": single_lif, "delays_and_inhibition": delays_and_inhibition,
+        "refractory_and_reset": refractory_and_reset, "stdp_pairs": stdp_pairs}
+SMALL = ("single_lif", "delays_and_inhibition", "stdp_pairs")
+ALL = {**HAND, "traversal_small": traversal_small}
+
+
+def random_network(seed: int, plastic: bool):
+    """A random network: 1-2 inputs, 1-3 LIF populations, random connectors, weights, delays, STDP."""
+    rng = np.random.default_rng(seed)
+    n_in = int(rng.integers(1, 3))
+    inputs = tuple(SpikeInput(f"in{i}", int(rng.integers(1, 5))) for i in range(n_in))
+    pops = tuple(LIF(f"p{i}", int(rng.integers(1, 6)), du=float(rng.choice([0.0, 0.2, 1.0])),
+                     dv=float(rng.choice([0.0, 0.1, 0.5, 1.0])), vth=float(rng.uniform(0.3, 1.5)),
+                     bias=rng.uniform(0, 0.05, 1)[0]) for i in range(int(rng.integers(1, 4))))
+    sizes = {p.name: p.size for p in inputs + pops}
+    projs = []
+    for k in range(int(rng.integers(1, 6))):
+        pre = str(rng.choice(list(sizes)))
+        post = str(rng.choice([p.name for p in pops]))
+        shape = (sizes[pre], sizes[post])
+        kind = "explicit" if rng.random() < 0.3 else ("one_to_one" if shape[0] == shape[1] and rng.random() < 0.4
+                                                     else "all_to_all")
+        mask = rng.random(shape) < 0.6 if kind == "explicit" else None
+        stdp = STDP(0.05, 0.06, 0.005, 0.008, 0.0, 1.2) if plastic and rng.random() < 0.6 else None
+        sign = "excitatory" if stdp is not None or rng.random() < 0.7 else "inhibitory"
+        projs.append(Projection(f"x{k}", pre, post, kind, rng.uniform(0.1, 1.0, shape), delay=int(rng.integers(1, 5)),
+                                sign=sign, plasticity=stdp, mask=mask))
+    net = Network(pops, inputs, tuple(projs))
+    steps = 50
+    stim = {i.name: rng.random((1 if plastic else 2, steps, i.size)) < 0.12 for i in inputs}
+    return net, [dict(steps=steps, stimulus=stim, learning=plastic)]

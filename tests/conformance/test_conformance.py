@@ -1,0 +1,47 @@
+"""Every registered backend configuration against the NumPy reference (docs/semantics.md)."""
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from rankorder import backends
+from rankorder.backends.numpy import BACKEND as REFERENCE
+from tests.conformance import scenarios
+from tests.conformance.compare import assert_level, run_all
+from tests.conformance.levels import CONFIGS
+
+
+def _params():
+    out = []
+    for cid, name, setts, level, tol, which in CONFIGS:
+        for scen in scenarios.ALL:
+            marks = [] if which == "all" or scen in scenarios.SMALL else [pytest.mark.slow]
+            out.append(pytest.param(name, setts, level, tol, scen, id=f"{cid}-{scen}", marks=marks))
+    return out
+
+
+def _backend(name):
+    try:
+        return backends.get(name)
+    except backends.BackendUnavailable as e:
+        pytest.skip(str(e))
+
+
+@pytest.mark.parametrize("name, setts, level, tol, scen", _params())
+def test_scenario(name, setts, level, tol, scen):
+    net, runs = scenarios.ALL[scen]()
+    refs = run_all(REFERENCE, {}, net, runs)
+    gots = run_all(_backend(name), setts, net, runs)
+    assert_level(level, tol, refs, gots, f"{name} {setts} {scen}")
+
+
+@pytest.mark.parametrize("cfg", [pytest.param(c, id=c[0], marks=[] if c[5] == "all" else [pytest.mark.slow])
+                                 for c in CONFIGS])
+@settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
+@given(seed=st.integers(0, 2**31 - 1), plastic=st.booleans())
+def test_random_networks(cfg, seed, plastic):
+    _, name, setts, level, tol, _ = cfg
+    net, runs = scenarios.random_network(seed, plastic)
+    refs = run_all(REFERENCE, {}, net, runs)
+    gots = run_all(_backend(name), setts, net, runs)
+    assert_level(level, tol, refs, gots, f"{name} {setts} seed={seed}")
