@@ -17,7 +17,7 @@ def result_to_block(result):
     block = neo.Block(name=result.network.name, backend=result.backend, steps=result.steps, dt_s=dt,
                       trials=result.trials)
     for b in range(result.trials):
-        seg = neo.Segment(name=f"trial {b}", index=b)
+        seg = neo.Segment(name=f"trial {b}", trial=b)
         for pop, s in result.spikes.items():
             mine = s[s[:, 0] == b]
             for i in range(result.network.size(pop)):
@@ -49,7 +49,7 @@ def read_spikes(path) -> dict[str, np.ndarray]:
     dt = float(block.annotations["dt_s"])
     out: dict[str, list] = {}
     for seg in block.segments:
-        b = int(seg.annotations["index"])
+        b = int(seg.annotations["trial"])
         for st in seg.spiketrains:
             rows = out.setdefault(st.annotations["population"], [])
             steps = np.rint(st.rescale("s").magnitude / dt).astype(np.int64)
