@@ -46,3 +46,27 @@ def test_user_mistakes_exit_2_with_one_line(args, fragment, tmp_path):
     assert len(lines) == 1 and "Traceback" not in p.stderr
     assert fragment in lines[0]
     assert not list(tmp_path.rglob("result.json"))
+
+
+def test_network_build_show_and_malformed_file(tmp_path):
+    p = rankorder("network", "build", "--out", str(tmp_path / "n.json"), "--classes", "3")
+    assert p.returncode == 0, p.stderr
+    p = rankorder("network", "show", str(tmp_path / "n.json"))
+    assert p.returncode == 0 and "detect_2" in p.stdout and "STDP" in p.stdout
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "rankorder-network", "schema_version": 1, "populations": [{"name": "a", "size": 2}]}')
+    p = rankorder("network", "show", str(bad))
+    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0
+    assert "populations[0]: missing field 'du'" in p.stderr
+
+
+def test_traversal_on_the_network_writes_a_run_directory(tmp_path):
+    p = rankorder("experiment", "traversal", "--backend", "numpy", "--trials", "10", "--train", "5",
+                  "--out", str(tmp_path), "--json")
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)
+    assert "agreement_with_algorithm" in r
+    from rankorder.runs import network_from
+
+    trained = network_from(tmp_path / "traversal")
+    assert trained.projection("order_0").weights.max() > 1.0  # learned away from w_init = 1
