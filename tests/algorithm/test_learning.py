@@ -95,6 +95,7 @@ def test_score_on_dict_packets():
     (lambda: TemporalClassifier().fit(np.zeros((2, 1, 3)), [0, 1], onsets(1)), "at least 2 contacts"),
     (lambda: TemporalClassifier().fit(np.zeros((2, 0, 3)), [0, 1], onsets(0)), "at least 2 contacts"),
     (lambda: TemporalClassifier(timing="sideways"), "timing"),
+    (lambda: DenseBaseline().fit(np.zeros((2, 0, 3)), [0, 1]), "at least one contact"),
     (lambda: STDPParams(tau_plus=0), "tau_plus"),
 ])
 def test_bad_arguments(call, fragment):

@@ -18,8 +18,15 @@ class _NearestCentroid:
     def _embed(self, traversals: np.ndarray) -> np.ndarray:  # (trials, k, n) -> (trials, d)
         raise NotImplementedError
 
-    def fit(self, traversals: object, labels: object) -> "_NearestCentroid":
+    @staticmethod
+    def _checked(traversals: object) -> np.ndarray:
         x = check.features(traversals, "traversals", ndim=3)
+        if x.shape[1] == 0:
+            raise check.RankorderError(f"traversals must have at least one contact, got shape {x.shape}")
+        return x
+
+    def fit(self, traversals: object, labels: object) -> "_NearestCentroid":
+        x = self._checked(traversals)
         y = np.asarray(labels)
         if y.shape != (x.shape[0],):
             raise check.RankorderError(f"labels must have shape ({x.shape[0]},), got {y.shape}")
@@ -31,7 +38,7 @@ class _NearestCentroid:
         return self
 
     def predict(self, traversals: object) -> np.ndarray:
-        z = self._embed(check.features(traversals, "traversals", ndim=3))
+        z = self._embed(self._checked(traversals))
         d = ((z[:, None, :] - self.centroids_[None]) ** 2).sum(-1)
         return self.classes_[np.argmin(d, axis=1)]
 

@@ -113,29 +113,23 @@ class Network:
                                              f"(dt = {self.dt} s)")
 
     # lookup ---------------------------------------------------------------------------------------------
+    def _find(self, items: tuple, name: str, what: str):
+        for x in items:
+            if x.name == name:
+                return x
+        raise RankorderError(f"unknown {what} {name!r}; known: {[x.name for x in items]}")
+
     def population(self, name: str) -> LIF:
-        for p in self.populations:
-            if p.name == name:
-                return p
-        raise RankorderError(f"unknown population {name!r}; known: {[p.name for p in self.populations]}")
+        return self._find(self.populations, name, "population")
 
     def input(self, name: str) -> Input:
-        for i in self.inputs:
-            if i.name == name:
-                return i
-        raise RankorderError(f"unknown input {name!r}; known: {[i.name for i in self.inputs]}")
+        return self._find(self.inputs, name, "input")
 
     def projection(self, name: str) -> Projection:
-        for p in self.projections:
-            if p.name == name:
-                return p
-        raise RankorderError(f"unknown projection {name!r}; known: {[p.name for p in self.projections]}")
+        return self._find(self.projections, name, "projection")
 
     def size(self, name: str) -> int:
-        for p in self.populations + self.inputs:
-            if p.name == name:
-                return p.size
-        raise RankorderError(f"unknown population {name!r}")
+        return self._find(self.populations + self.inputs, name, "population or input").size
 
     @property
     def plastic(self) -> tuple[Projection, ...]:
