@@ -1,18 +1,51 @@
-"""Run directories: what a network run leaves behind, and how exports find the network in one.
+"""Run directories: what a run leaves behind, and how exports and reports find things in one.
 
-A run directory holds at least ``network.json``: the network as run, with the
-plastic weights it ended with (a trained network). Anything that takes
+A run directory holds:
+
+- ``run.json``: what was run (experiment, backend and its settings, seed,
+  options), when, and the versions of Python and every package involved;
+- ``network.json``: the network as run, with the plastic weights it ended
+  with (a trained network), for network runs;
+- ``spikes.nix``: the test run's ``Result`` spikes as NIX via neo
+  (``training.nix``: the learning runs'), see :mod:`rankorder.backends.neo_io`;
+- ``metrics.json``: counts, NeuroBench-style metrics and energy proxies
+  (docs/energy.md), decisions and labels;
+- the experiment's ``result.json``, ``table.md`` and figure.
+
+A run directory is written into a hidden sibling (``.NAME.partial-*``) and
+renamed onto ``NAME`` only when every file is in place, so an interrupted run
+leaves no directory that looks complete. Anything that takes
 ``NETWORK_FILE | RUN_DIR`` goes through :func:`network_from`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import datetime
+import importlib.metadata
+import json
+import os
+import platform
+import shutil
+import sys
+import tempfile
 from pathlib import Path
+from typing import Any, Iterator, Mapping
 
+from rankorder import io
 from rankorder.errors import RankorderError
 from rankorder.model import Network, load, save
 
 NETWORK_FILE = "network.json"
+RUN_FILE = "run.json"
+SPIKES_FILE = "spikes.nix"
+TRAINING_FILE = "training.nix"
+METRICS_FILE = "metrics.json"
+RUN_FORMAT = "rankorder-run"
+METRICS_FORMAT = "rankorder-metrics"
+
+#: distributions whose versions every run records (plus its backend's)
+BASE_PACKAGES = ("rankorder", "numpy", "scipy", "matplotlib", "neo", "nixio", "quantities")
 
 
 def write_network(run_dir: str | Path, trained: Network) -> Path:
@@ -30,3 +63,96 @@ def network_from(path: str | Path) -> Network:
     if not path.exists():
         raise RankorderError(f"no such network file or run directory: {str(path)!r}")
     return load(path)
+
+
+@contextlib.contextmanager
+def staging(final: str | Path) -> Iterator[Path]:
+    """Yield a hidden temporary directory; on success it replaces ``final`` in one rename, else it is removed."""
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
+    try:
+        yield tmp
+        old = None
+        if final.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+            os.rmdir(old)
+            os.replace(final, old)
+        os.replace(tmp, final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _version(dist: str) -> str | None:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def package_versions(backend: str | None = None) -> dict[str, Any]:
+    """Python, platform, and the versions of the packages a run of ``backend`` used."""
+    dists = list(BASE_PACKAGES)
+    if backend and backend != "algorithm":
+        from rankorder import backends
+
+        entry = backends.REGISTRY.get(backend)
+        if entry is not None and entry[1] is not None:
+            mapping = importlib.metadata.packages_distributions()
+            dists += mapping.get(entry[1], [entry[2] or entry[1]])
+    return {"python": sys.version.split()[0], "platform": platform.platform(),
+            "packages": {d: _version(d) for d in dict.fromkeys(dists)}}
+
+
+def run_record(*, experiment: str, backend: str, seed: int | None, settings: Mapping[str, Any] | None = None,
+               options: Mapping[str, Any] | None = None, files: list[str] | None = None) -> dict:
+    return {"format": RUN_FORMAT, "schema_version": 1, "experiment": experiment, "backend": backend,
+            "settings": dict(settings or {}), "seed": seed, "options": dict(options or {}),
+            "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "versions": package_versions(backend), "files": sorted(files or [])}
+
+
+def write_network_run(d: Path, *, network: Network, test, training: list | None = None,
+                      labels=None, extra_metrics: Mapping[str, Any] | None = None) -> list[str]:
+    """Into directory ``d``: network.json, spikes.nix (+ training.nix), metrics.json. Returns the file names.
+
+    ``test``: the test run's Result (learning off); ``training``: the learning
+    runs' Results, in order; ``labels``: the true class of each test trial.
+    """
+    from rankorder.backends.neo_io import write_results_nix
+    from rankorder.reports import metrics as metrics_mod
+
+    write_network(d, network)
+    write_results_nix({"test": test}, d / SPIKES_FILE)
+    files = [NETWORK_FILE, SPIKES_FILE]
+    if training:
+        write_results_nix({f"train_{k}": r for k, r in enumerate(training)}, d / TRAINING_FILE)
+        files.append(TRAINING_FILE)
+    m = metrics_mod.network_metrics(network, test, training or [], labels)
+    m.update(extra_metrics or {})
+    io.write_json(d / METRICS_FILE, m)
+    return files + [METRICS_FILE]
+
+
+def read_json(path: Path, what: str) -> dict:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as e:
+        raise RankorderError(f"cannot read {what} {str(path)!r}: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise RankorderError(f"{what} {str(path)!r} is not valid JSON: {e.msg} at line {e.lineno}") from None
+
+
+def check_run_dir(path: str | Path) -> Path:
+    path = Path(path)
+    if not path.is_dir():
+        raise RankorderError(f"no such run directory: {str(path)!r}")
+    if not (path / RUN_FILE).exists():
+        raise RankorderError(f"{str(path)!r} is not a complete run directory (no {RUN_FILE})")
+    return path

@@ -57,18 +57,46 @@ def add_noise(x: np.ndarray, sigma: float, model: str, rng: np.random.Generator)
 
 def write_outputs(out: str | Path, name: str, result: dict, table: str,
                   figure: Callable[[Path], None]) -> Path:
-    """``out/name/{result.json, table.md, name.png}``, each written atomically."""
-    d = Path(out) / name
-    d.mkdir(parents=True, exist_ok=True)
-    trained = result.pop("_trained_network", None)
-    if trained is not None:  # a network run: its directory is a run directory
-        from rankorder.runs import write_network
+    """Write the run directory ``out/name/`` (see :mod:`rankorder.runs`) in one rename.
 
-        write_network(d, trained)
-    io.atomic_write(d / f"{name}.png", figure)
-    io.write_text(d / "table.md", table)
-    io.write_json(d / "result.json", result)
-    return d
+    Always: ``result.json``, ``table.md``, ``name.png``, ``run.json``,
+    ``metrics.json``. For a network run also ``network.json`` (the trained
+    network), ``spikes.nix`` and ``training.nix``. Nothing appears at
+    ``out/name`` until all of them are written.
+    """
+    from rankorder import runs
+
+    trained = result.pop("_trained_network", None)
+    parts = result.pop("_run", None)
+    options = result.get("options", {})
+    backend = options.get("backend", "algorithm")
+    settings = dict(parts["settings"]) if parts else {}
+    with runs.staging(Path(out) / name) as d:
+        files = [f"{name}.png", "table.md", "result.json"]
+        if trained is not None and parts is not None:  # a network run: spikes, counts, energy
+            files += runs.write_network_run(d, network=trained, test=parts["test"], training=parts["training"],
+                                            labels=parts["labels"], extra_metrics={"experiment": name})
+        else:
+            if trained is not None:
+                runs.write_network(d, trained)
+                files.append(runs.NETWORK_FILE)
+            io.write_json(d / runs.METRICS_FILE, summary_metrics(name, result))
+            files.append(runs.METRICS_FILE)
+        io.atomic_write(d / f"{name}.png", figure)
+        io.write_text(d / "table.md", table)
+        io.write_json(d / "result.json", result)
+        io.write_json(d / runs.RUN_FILE, runs.run_record(experiment=name, backend=backend, seed=options.get("seed"),
+                                                         settings=settings, options=options,
+                                                         files=files + [runs.RUN_FILE]))
+    return Path(out) / name
+
+
+def summary_metrics(name: str, result: dict) -> dict:
+    """metrics.json of a run without spikes (the host algorithm, or an experiment of many runs)."""
+    from rankorder.reports.metrics import FORMAT
+
+    keep = {k: v for k, v in result.items() if k.endswith("_accuracy")}
+    return {"format": FORMAT, "schema_version": 1, "experiment": name, "counts": None, **keep}
 
 
 def pct(x: float | None) -> str:

@@ -17,12 +17,18 @@ from rankorder.model.traversal import (detector, params_of, plastic, teacher_bia
                                        traversal_network)
 
 
-def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray):
-    """Train ``compiled`` (a compiled traversal network) class by class, then run the test batch."""
+def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
+                   training: list | None = None):
+    """Train ``compiled`` (a compiled traversal network) class by class, then run the test batch.
+
+    ``training``, if given, receives the learning runs' Results in order.
+    """
     net = compiled.network
     for c in range(params_of(net).n_classes):
         stim, steps = training_stimulus(net, train_x[train_y == c])
-        compiled.run(steps, stim, learning=True, bias=teacher_bias(net, c))
+        r = compiled.run(steps, stim, learning=True, bias=teacher_bias(net, c))
+        if training is not None:
+            training.append(r)
     stim, steps = test_stimulus(net, test_x)
     return compiled.run(steps, stim, learning=False)
 
@@ -43,6 +49,7 @@ def network_decisions(options: Options, train_x: np.ndarray, train_y: np.ndarray
         raise RankorderError(f"network experiments need labels 0..C-1, got {classes.tolist()}")
     net = traversal_network(train_x.shape[2], classes.size, contacts=train_x.shape[1])
     compiled = backends.get(options.backend).compile(net, **backend_options)
-    result = train_and_test(compiled, train_x, train_y, test_x)
+    training: list = []
+    result = train_and_test(compiled, train_x, train_y, test_x, training)
     return {"pred": result.decisions(), "weights": class_weights(net, compiled.weights), "result": result,
-            "trained": net.with_weights(compiled.weights)}
+            "training": training, "trained": net.with_weights(compiled.weights), "settings": dict(backend_options)}

@@ -33,6 +33,9 @@ def evaluate(options: Options, sigma: float, rng: np.random.Generator, **backend
         out["agreement_with_algorithm"] = temporal["agreement_with_algorithm"]
     out["_weights"] = temporal.get("weights")
     out["_trained"] = temporal.get("trained")
+    if "result" in temporal:  # a network run: what its run directory records
+        out["_run"] = {"test": temporal["result"], "training": temporal["training"], "labels": test_y,
+                       "settings": temporal["settings"]}
     return out
 
 
@@ -41,11 +44,14 @@ def run(options: Options, sigma: float = 0.05, **backend_options) -> dict:
     r = evaluate(options, sigma, rng, **backend_options)
     weights = r.pop("_weights")
     trained = r.pop("_trained")
+    run_parts = r.pop("_run", None)
     result = {"experiment": NAME, "options": options.as_dict(), "sigma": sigma, **r, "paper": paper.TRAVERSAL}
     if weights is not None:
         result["weights"] = np.asarray(weights).tolist()
     if trained is not None:
         result["_trained_network"] = trained  # written as network.json by write_outputs, not into JSON
+    if run_parts is not None:
+        result["_run"] = run_parts  # spikes, training runs and labels for the run directory, not into JSON
     return result
 
 
