@@ -178,3 +178,21 @@ def test_user_profile_is_added_and_checked(tmp_path):
     (tmp_path / "op.json").write_text(json.dumps(dict(good, operations={"flops": {"pj": 1, "source": "x"}})))
     with pytest.raises(RankorderError, match="unknown operation 'flops'"):
         energy.load_profile(tmp_path / "op.json")
+
+
+def test_interrupted_experiment_leaves_no_run_directory(tmp_path):
+    from rankorder.experiments import traversal
+    from rankorder.experiments.common import Options, write_outputs
+
+    result = traversal.run(Options(trials=4, train=3, backend="numpy"))
+    assert "_run" in result
+
+    def broken_figure(path):
+        raise KeyboardInterrupt  # e.g. Ctrl-C while the last file is written
+
+    with pytest.raises(KeyboardInterrupt):
+        write_outputs(tmp_path, "traversal", dict(result), traversal.table(result), broken_figure)
+    assert list(tmp_path.iterdir()) == []
+    d = write_outputs(tmp_path, "traversal", result, traversal.table(result), lambda p: p.write_bytes(b"png"))
+    assert {p.name for p in tmp_path.iterdir()} == {"traversal"}
+    assert json.loads((d / "metrics.json").read_text())["counts"]["trials"] == 8

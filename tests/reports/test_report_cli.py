@@ -125,12 +125,7 @@ def test_report_counts_equal_counts_from_the_nix_spikes(runs_dir):
     assert page.count("src='data:image/png;base64,") == report.count("![")
     assert not re.search(r"src=['\"](?!data:)", page) and "<link" not in page
 
-
-def test_energy_table_names_sources_and_dense_comparison(runs_dir):
-    d = runs_dir / "a" / "traversal"
-    if not (d / "REPORT.md").exists():  # another worker ran the report test
-        assert cli("report", str(d))[0] == 0
-    report = (d / "REPORT.md").read_text()
+    # the energy table: every profile with its source, the unpublished ones said so; dense vs temporal
     energy_rows = md_table(report, "profile")
     for name, source in (("loihi", "Davies et al. 2018"), ("truenorth", "Merolla et al. 2014"),
                          ("spinnaker1", "van Albada et al. 2018"), ("cpu_dense", "Horowitz 2014")):

@@ -5,9 +5,9 @@ population (and input) holding every spike of that population in every trial
 of the run. Times are the step times within a trial (``step * dt``);
 per-spike ``array_annotations`` give ``trial`` and ``neuron`` (the step is
 ``round(time / dt)``). A NIX
-file costs about 15 ms per neo object, so one object per neuron per trial
-(400 trials x 200 neurons: minutes) is out; this layout writes a whole
-traversal test run (~110k spikes) in about a second.
+file costs a fixed time per neo object, so one object per neuron per trial
+(the traversal test run: 400 trials x 204 neurons and inputs) is out of the
+question; ``benchmarks/nix_spikes.py`` measures both layouts.
 
 The block's annotations carry ``dt_s``, ``steps``, ``trials`` per segment and
 the population sizes, so spikes come back as the ``Result`` had them.
