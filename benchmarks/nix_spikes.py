@@ -43,7 +43,7 @@ def per_neuron_block(result, trials: int):
     return block
 
 
-def main(per_neuron_trials: int = 5) -> dict:
+def main(per_neuron_trials: int = 10) -> dict:
     from neo.io import NixIO
 
     rng = np.random.default_rng(0)

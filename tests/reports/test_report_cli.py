@@ -198,3 +198,14 @@ def test_report_with_a_bad_profile_exits_2(runs_dir, tmp_path):
     bad.write_text("{}")
     code, _, err = cli("report", str(runs_dir / "alg" / "traversal"), "--profile", str(bad))
     assert code == 2 and "energy profile" in err and len(err.strip().splitlines()) == 1
+
+
+def test_reproduce_includes_run_reports(tmp_path):
+    code, _, err = cli("reproduce", "--out", str(tmp_path), "--no-progress")
+    assert code == 0, err
+    top = (tmp_path / "REPORT.md").read_text()
+    for name in ("traversal", "noise", "lambda", "network/traversal"):
+        assert (tmp_path / name / "report.html").exists() and f"({name}/REPORT.md)" in top
+    net_report = (tmp_path / "network" / "traversal" / "REPORT.md").read_text()
+    assert "## Energy proxies" in net_report and "## Temporal vs dense" in net_report
+    assert "| Loihi 2 | none published |" in top
