@@ -200,6 +200,7 @@ def test_report_with_a_bad_profile_exits_2(runs_dir, tmp_path):
     assert code == 2 and "energy profile" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # the whole demo; tests/test_cli.py runs reproduce in the default suite
 def test_reproduce_includes_run_reports(tmp_path):
     code, _, err = cli("reproduce", "--out", str(tmp_path), "--no-progress")
     assert code == 0, err
