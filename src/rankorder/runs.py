@@ -140,6 +140,25 @@ def write_network_run(d: Path, *, network: Network, test, training: list | None 
     return files + [METRICS_FILE]
 
 
+def save_run(run_dir: str | Path, test, *, network: Network | None = None, training: list | None = None,
+             labels=None, seed: int | None = None, settings: Mapping[str, Any] | None = None,
+             experiment: str = "run", options: Mapping[str, Any] | None = None) -> Path:
+    """Write a complete run directory for one network run (``test``: its Result), in one rename.
+
+    ``network``: the network to record (default: the Result's, which holds the
+    weights the run started with; pass ``network.with_weights(compiled.weights)``
+    to record trained weights).
+    """
+    net = network if network is not None else test.network
+    with staging(run_dir) as d:
+        files = write_network_run(d, network=net, test=test, training=training, labels=labels,
+                                  extra_metrics={"experiment": experiment})
+        io.write_json(d / RUN_FILE, run_record(experiment=experiment, backend=test.backend or "unknown", seed=seed,
+                                               settings=settings if settings is not None else test.settings,
+                                               options=options, files=files + [RUN_FILE]))
+    return Path(run_dir)
+
+
 def read_json(path: Path, what: str) -> dict:
     try:
         return json.loads(Path(path).read_text(encoding="utf-8"))

@@ -196,3 +196,21 @@ def test_interrupted_experiment_leaves_no_run_directory(tmp_path):
     d = write_outputs(tmp_path, "traversal", result, traversal.table(result), lambda p: p.write_bytes(b"png"))
     assert {p.name for p in tmp_path.iterdir()} == {"traversal"}
     assert json.loads((d / "metrics.json").read_text())["counts"]["trials"] == 8
+
+
+def test_any_network_run_makes_a_reportable_run_directory(tmp_path):
+    from rankorder.reports import render
+
+    net = small_network()
+    r = backends.get("numpy").compile(net).run(40, stimulus(3, 40, 5))
+    d = runs.save_run(tmp_path / "plain", r, seed=5)
+    rec = json.loads((d / "run.json").read_text())
+    assert rec["backend"] == "numpy" and rec["seed"] == 5 and "spikes.nix" in rec["files"]
+    md, page = render.report(d)
+    text = md.read_text()
+    rows = {c[0]: c for c in ([x.strip() for x in line.strip("|").split("|")] for line in text.splitlines()
+                              if line.startswith("| ") and "| lif |" in line or "| input |" in line)}
+    for pop in ("a", "b", "in"):  # population | kind | size | spikes (total) | ...
+        assert int(rows[pop][3].replace(" ", "")) == len(r.spikes[pop]) > 0
+    assert "Temporal vs dense" not in text  # no task shape for a plain network: no dense baseline
+    assert "none published" in text and page.read_text().count("data:image/png") == text.count("![")

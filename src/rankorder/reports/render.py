@@ -273,8 +273,9 @@ def report(run_dir: str | Path, extra_profiles: Iterable[str | Path] = ()) -> tu
         blocks += [_h(2, "Spike raster")]
         for trial, what in _raster_trials(m):
             name = f"{FIG_DIR}/raster_trial{trial}.png"
+            marks = ": contact onsets (dashed), spike packets (shaded)" if m.get("dense") else ""
             figures.raster(run.path / name, run.network, run.test.spikes, run.test.steps, trial,
-                           f"Trial {trial} ({what}): contacts (dashed), spike packets (shaded)")
+                           f"Trial {trial} ({what}){marks}")
             blocks.append(_img(name, f"raster of trial {trial}"))
         if run.network.plastic:
             figures.weights(figdir / "weights.png", run.network)
