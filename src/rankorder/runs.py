@@ -110,10 +110,23 @@ def package_versions(backend: str | None = None) -> dict[str, Any]:
             "packages": {d: _version(d) for d in dict.fromkeys(dists)}}
 
 
+def _plain(value: Any) -> Any:
+    """A JSON value for a setting: numbers, strings, lists and dicts as they are, anything else as its repr."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if hasattr(value, "item") and getattr(value, "ndim", 1) == 0:  # numpy scalar
+        return value.item()
+    return repr(value)
+
+
 def run_record(*, experiment: str, backend: str, seed: int | None, settings: Mapping[str, Any] | None = None,
                options: Mapping[str, Any] | None = None, files: list[str] | None = None) -> dict:
     return {"format": RUN_FORMAT, "schema_version": 1, "experiment": experiment, "backend": backend,
-            "settings": dict(settings or {}), "seed": seed, "options": dict(options or {}),
+            "settings": _plain(dict(settings or {})), "seed": seed, "options": _plain(dict(options or {})),
             "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "versions": package_versions(backend), "files": sorted(files or [])}
 

@@ -214,3 +214,26 @@ def test_any_network_run_makes_a_reportable_run_directory(tmp_path):
         assert int(rows[pop][3].replace(" ", "")) == len(r.spikes[pop]) > 0
     assert "Temporal vs dense" not in text  # no task shape for a plain network: no dense baseline
     assert "none published" in text and page.read_text().count("data:image/png") == text.count("![")
+
+
+def test_compare_finds_the_spike_another_backend_missed(tmp_path):
+    import dataclasses
+
+    from rankorder.reports import render
+
+    net = small_network()
+    ref = backends.get("numpy").compile(net).run(40, stimulus(3, 40, 6))
+    spikes = dict(ref.spikes)
+    dropped = tuple(spikes["b"][len(spikes["b"]) // 2])
+    spikes["b"] = np.delete(spikes["b"], len(spikes["b"]) // 2, axis=0)
+    other = dataclasses.replace(ref, spikes=spikes, backend="other", settings={"precision": "fixed"})
+    a = runs.save_run(tmp_path / "ref", ref, seed=0)
+    b = runs.save_run(tmp_path / "other", other, seed=0)
+    md, _ = render.compare(a, b, tmp_path / "cmp")
+    text = md.read_text()
+    assert "`other`" in text and "precision" in text
+    rows = {c[0]: c for c in ([x.strip() for x in line.strip("|").split("|")] for line in text.splitlines())
+            if len(c) == 8 and c[0] in ("a", "b", "in")}  # the spike-set table
+    assert rows["a"][4:6] == ["0", "0"] and rows["in"][4:6] == ["0", "0"]
+    assert rows["b"][4:6] == ["1", "0"]
+    assert rows["b"][7] == f"trial {dropped[0]}, step {dropped[1]}, neuron {dropped[2]}"

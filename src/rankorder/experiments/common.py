@@ -95,7 +95,7 @@ def summary_metrics(name: str, result: dict) -> dict:
     """metrics.json of a run without spikes (the host algorithm, or an experiment of many runs)."""
     from rankorder.reports.metrics import FORMAT
 
-    keep = {k: v for k, v in result.items() if k.endswith("_accuracy")}
+    keep = {k: v for k, v in result.items() if k.endswith("_accuracy") or k in ("rows", "lambdas")}
     return {"format": FORMAT, "schema_version": 1, "experiment": name, "counts": None, **keep}
 
 
