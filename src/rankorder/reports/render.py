@@ -91,6 +91,8 @@ def recount(run: Run, profiles: list) -> dict | None:
 
 
 class _as_result:
+    """A read-back run (neo_io.Spikes) where count code expects a Result."""
+
     def __init__(self, s):
         self.spikes, self.trials, self.steps = s.spikes, s.trials, s.steps
 
@@ -304,7 +306,8 @@ def _raster_trials(m: dict) -> list[tuple[int, str]]:
 
 # ---------------------------------------------------------------- compare
 
-def spike_set_diff(a, b, network_a, network_b) -> list[list[str]] | str:
+def spike_set_diff(a, b) -> list[list[str]] | str:
+    """Per population: spikes (trial, step, neuron) in both runs, only in A, only in B, Jaccard, first difference."""
     if a.trials != b.trials or a.steps != b.steps:
         return f"not comparable spike by spike: ({a.trials} trials, {a.steps} steps) vs ({b.trials}, {b.steps})"
     rows = []
@@ -377,7 +380,7 @@ def compare(run_a: str | Path, run_b: str | Path, out: str | Path,
         blocks.append(_table(["per inference", "A", "B"], rows))
     if ma and mb:
         blocks.append(_h(2, "Spike-set differences (test run)"))
-        d = spike_set_diff(a.test, b.test, a.network, b.network)
+        d = spike_set_diff(a.test, b.test)
         if isinstance(d, str):
             blocks.append(_p(d))
         else:
