@@ -162,7 +162,7 @@ def test_compare_two_runs(runs_dir, tmp_path):
         assert as_int(diff[pop]["in both"]) == both
         assert as_int(diff[pop]["only A"]) == len(sa[pop]) - both
     assert "`numpy`" in text and "`1`" in text
-    assert (tmp_path / "seeds" / "report.html").read_text().count("data:image/png;base64,") == 1
+    assert (tmp_path / "seeds" / "report.html").read_text().count("data:image/png;base64,") == 2  # energy, raster
     code, _, err = cli("report", "--compare", str(a), str(runs_dir / "alg" / "traversal"), "--out",
                        str(tmp_path / "alg"))
     assert code == 0, err

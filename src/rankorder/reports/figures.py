@@ -138,3 +138,36 @@ def energy(path: Path, series: dict[str, list[dict]]) -> Path:
     ax.legend(fontsize=7)
     _save(fig, path)
     return Path(path)
+
+
+def raster_diff(path: Path, network, a: dict[str, np.ndarray], b: dict[str, np.ndarray], steps: int, trial: int,
+                title: str = "") -> Path:
+    """One trial of two runs of the same network: spikes in both (grey), only in A (red), only in B (blue)."""
+    plt = _plt()
+    order = [i.name for i in network.inputs] + [p.name for p in network.populations]
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    base, ticks, labels = 0.0, [], []
+    for name in order:
+        n = network.size(name)
+        h = max(float(n), 12.0)
+        ta, tb = (np.asarray(r.get(name, np.zeros((0, 3), int))).reshape(-1, 3) for r in (a, b))
+        sa = set(map(tuple, ta[ta[:, 0] == trial].tolist()))
+        sb = set(map(tuple, tb[tb[:, 0] == trial].tolist()))
+        for group, color, label in ((sa & sb, "0.6", "both"), (sa - sb, "C3", "only A"), (sb - sa, "C0", "only B")):
+            if group:
+                g = np.array(sorted(group))
+                ax.scatter(g[:, 1], base + (g[:, 2] + 0.5) * h / n, s=12, marker="|",
+                           color=color, label=label if label not in ax.get_legend_handles_labels()[1] else None)
+        ticks.append(base + h / 2)
+        labels.append(f"{name} ({n})")
+        base += h
+        ax.axhline(base, color="0.8", lw=0.5)
+    ax.set_yticks(ticks, labels, fontsize=7)
+    ax.set_xlim(-1, steps)
+    ax.set_ylim(0, base + 6)
+    ax.set_xlabel(f"step (dt = {network.dt * 1000:g} ms)")
+    ax.set_title(title or f"Trial {trial}: A vs B")
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(loc="upper right", fontsize=7)
+    _save(fig, path)
+    return Path(path)

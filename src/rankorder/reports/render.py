@@ -387,6 +387,12 @@ def compare(run_a: str | Path, run_b: str | Path, out: str | Path,
             blocks.append(_p("Spikes as (trial, step, neuron) per population; Jaccard = |A and B| / |A or B|."))
             blocks.append(_table(["population", "A", "B", "in both", "only A", "only B", "Jaccard",
                                   "first difference"], d))
+            firsts = [r[7] for r in d if r[7].startswith("trial ")]
+            trial = min(int(f.split(",")[0].split()[1]) for f in firsts) if firsts else 0
+            figures.raster_diff(out / FIG_DIR / "raster_diff.png", a.network, a.test.spikes, b.test.spikes,
+                                a.test.steps, trial, f"Trial {trial}: spikes in both runs (grey), only in A (red), "
+                                "only in B (blue)")
+            blocks.append(_img(f"{FIG_DIR}/raster_diff.png", f"spike differences in trial {trial}"))
     if ma or mb:
         blocks += [_h(2, "Energy proxy per inference"), _p(energy.DISCLAIMER)]
         ea = {r["profile"]: r for r in (ma or {}).get("energy", [])}
