@@ -70,7 +70,7 @@ def write_outputs(out: str | Path, name: str, result: dict, table: str,
     parts = result.pop("_run", None)
     options = result.get("options", {})
     backend = options.get("backend", "algorithm")
-    settings = dict(parts["settings"]) if parts else {}
+    settings = {**parts["test"].settings, **parts["settings"]} if parts else {}  # backend's own, then given
     with runs.staging(Path(out) / name) as d:
         files = [f"{name}.png", "table.md", "result.json"]
         if trained is not None and parts is not None:  # a network run: spikes, counts, energy
