@@ -1,0 +1,78 @@
+"""``rankorder experiment h1|h2|h3`` (the paper's predictions) and ``rankorder sweep CONFIG``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from rankorder.cli import JSON, OUT, PROGRESS, TIMING, app, experiment_app
+
+TASK = typer.Option("synthetic", "--task", help="synthetic (object families) or tactile (pybullet meshes).")
+SEEDS = typer.Option(10, "--seeds", help="Seeds per point (0 .. N-1); mean and 95 % CI over them.")
+METHOD = typer.Option("temporal,dense,ordered,monty,latency", "--method",
+                      help="Comma-separated: temporal, dense, ordered, monty, latency, network.")
+OBJECTS = typer.Option(None, "--objects", help="Objects (tactile: meshes, then random_urdfs; synthetic: family "
+                                               "size; H3 synthetic: classes).")
+TRAIN = typer.Option(None, "--train", help="Training sweeps per object (default 30).")
+TEST = typer.Option(None, "--test", help="Test sweeps per object (default 20).")
+BACKEND = typer.Option("algorithm", "--backend", help="Backend for --method network.")
+
+
+def _run(prediction: str, task: str, seeds: int, method: str, objects, train, test, timing: str, backend: str,
+         out: Path, json_out: bool, progress: bool) -> None:
+    from rankorder.experiments import predictions
+    from rankorder.experiments.common import Options, write_outputs
+
+    params = {}
+    if objects is not None:
+        params["classes" if (prediction, task) == ("h3", "synthetic") else "objects"] = objects
+    if train is not None:
+        params["train"] = train
+    if test is not None:
+        params["test"] = test
+    opts = Options(backend=backend, timing=timing, progress=progress and not json_out and sys.stderr.isatty())
+    methods = [m.strip() for m in method.split(",") if m.strip()]
+    result = predictions.run(prediction, task, seeds=seeds, methods=methods, params=params, options=opts)
+    name = f"{prediction}-{task}"
+    d = write_outputs(out, name, result, predictions.table(result), lambda p: predictions.figure(result, p))
+    if json_out:
+        typer.echo(json.dumps(result, indent=2))
+    else:
+        typer.echo(predictions.table(result))
+        typer.echo(f"wrote {d}/")
+
+
+def _command(prediction: str, doc: str):
+    def command(task: str = TASK, seeds: int = SEEDS, method: str = METHOD, objects: Optional[int] = OBJECTS,
+                train: Optional[int] = TRAIN, test: Optional[int] = TEST, timing: str = TIMING,
+                backend: str = BACKEND, out: Path = OUT, json_out: bool = JSON, progress: bool = PROGRESS):
+        _run(prediction, task, seeds, method, objects, train, test, timing, backend, out, json_out, progress)
+
+    command.__doc__ = doc
+    experiment_app.command(prediction)(command)
+
+
+_command("h1", "H1: accuracy vs contacts k = 2..10, contacts to 90 % confidence (paper: temporal reaches "
+               "dense's 8-contact accuracy at 5-6).")
+_command("h2", "H2: accuracy vs coordinate noise sigma = 0..5 world units (paper: temporal degrades more slowly, "
+               "up to a crossover).")
+_command("h3", "H3: held-out arrangements with confusion matrices (paper: temporal ~0.72 vs dense ~0.47).")
+
+
+@app.command("sweep")
+def sweep(config: Path = typer.Argument(..., help="TOML or JSON grid of task, method, parameter, seeds."),
+          out: Path = typer.Option(Path("sweeps"), "--out", help="Output directory (cache/, summary.json, .md)."),
+          scheduler: Optional[str] = typer.Option(None, "--scheduler",
+                                                  help="Address of an existing Dask scheduler (default: a "
+                                                       "LocalCluster in this process)."),
+          workers: int = typer.Option(2, "--workers", help="Threads of the local cluster."),
+          progress: bool = PROGRESS):
+    """Run a grid of prediction points on dask.distributed; an interrupted sweep resumes from its cache."""
+    from rankorder.experiments import sweep as sw
+
+    r = sw.run(config, out, scheduler=scheduler, workers=workers, show_progress=progress and sys.stderr.isatty())
+    typer.echo(f"{r['total']} tasks: {r['cached']} cached, {r['computed']} computed; wrote {out}/summary.md")
