@@ -16,6 +16,8 @@
 ``latency``   the same matcher fed the LatencyDecoder's implicit displacement
               ``v * (t_j - t_0) * direction`` (timing, no coordinates), in the
               x-y plane of the motor commands.
+``fused``     both signals: the sum of the ``monty`` and ``latency`` matchers'
+              evidence (coordinates and timing as two independent cues).
 ``network``   the spiking network (``rankorder.experiments.network``), when present.
 """
 
@@ -30,11 +32,12 @@ from rankorder.algorithm import validation as check
 from rankorder.experiments.common import Options
 from rankorder.experiments.tasks import Traversals
 
-METHODS = ("temporal", "dense", "ordered", "monty", "latency", "network")
-DEFAULT_METHODS = ("temporal", "dense", "ordered", "monty", "latency")
+METHODS = ("temporal", "dense", "ordered", "monty", "latency", "fused", "network")
+DEFAULT_METHODS = ("temporal", "dense", "ordered", "monty", "latency", "fused")
 #: what each method reads besides features
 USES = {"temporal": "spike timing (rank order)", "dense": "-", "ordered": "contact order",
-        "monty": "sensed coordinates", "latency": "contact timing (LatencyDecoder)", "network": "spike timing"}
+        "monty": "sensed coordinates", "latency": "contact timing (LatencyDecoder)",
+        "fused": "sensed coordinates + contact timing", "network": "spike timing"}
 
 
 def check_methods(methods) -> tuple[str, ...]:
@@ -151,13 +154,17 @@ def decide(method: str, train: Traversals, test: Traversals, *, options: Options
             out["evidence"] = dense_evidence(train, test, lam)[:, 1:]
     elif method == "ordered":
         out["pred"] = nearest_neighbour(train.features, train.labels, test.features)
-    elif method in ("monty", "latency"):
-        disp = coordinate_displacement if method == "monty" else latency_displacement
-        dims = 3 if method == "monty" else 2
+    elif method in ("monty", "latency", "fused"):
         # models are learned from the true training locations (Monty's supervised learning phase is
         # told where the sensor is); only inference sees coordinate estimates or timing
-        m = DisplacementMatcher(radius, dims=dims).fit(train.locations, train.features, train.labels)
-        out["pred"] = m.predict(disp(test), test.features)
+        total = 0.0
+        if method in ("monty", "fused"):
+            m = DisplacementMatcher(radius, dims=3).fit(train.locations, train.features, train.labels)
+            total = total + m.scores(coordinate_displacement(test), test.features)
+        if method in ("latency", "fused"):
+            m = DisplacementMatcher(radius, dims=2).fit(train.locations, train.features, train.labels)
+            total = total + m.scores(latency_displacement(test), test.features)
+        out["pred"] = m.classes_[np.argmax(total, axis=1)]
     elif method == "network":
         if importlib.util.find_spec("rankorder.experiments.network") is None:
             raise check.RankorderError("method 'network': the network method needs backend support "

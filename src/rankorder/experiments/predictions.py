@@ -170,7 +170,8 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
         tr, te = train.take(k), test.take(k)
         for m in methods:
             d = M.decide(m, tr, te, options=options, radius=r, evidence=m in ("temporal", "dense"), **backend_options)
-            res = {"accuracy": float(np.mean(d["pred"] == te.labels))}
+            res = {"accuracy": float(np.mean(d["pred"] == te.labels)),
+                   "per_class": [float(np.mean(d["pred"][te.labels == c] == c)) for c in np.unique(te.labels)]}
             if "evidence" in d:
                 ev = d["evidence"][np.arange(len(te.labels)), :, te.labels]        # (T, k-1) true-class evidence
                 reached = ev >= CONFIDENCE
@@ -219,7 +220,10 @@ def summarise(prediction: str, methods, values, per_seed: dict) -> dict:
         runs = list(per_seed[v].values())
         row = {"value": v}
         for m in methods:
-            row[m] = {key: ci95([r[m][key] for r in runs]) for key in runs[0][m] if key != "confusion"}
+            row[m] = {key: ci95([r[m][key] for r in runs]) for key in runs[0][m]
+                      if key not in ("confusion", "per_class")}
+            if "per_class" in runs[0][m]:
+                row[m]["per_class"] = np.mean([r[m]["per_class"] for r in runs], axis=0).tolist()
             if "confusion" in runs[0][m]:
                 row[m]["confusion"] = np.sum([r[m]["confusion"] for r in runs], axis=0).tolist()
         rows.append(row)
@@ -244,8 +248,16 @@ def summarise(prediction: str, methods, values, per_seed: dict) -> dict:
             slopes[m] = ci95(per)
         out["slopes"] = slopes
         if "monty" in methods and "latency" in methods:
-            cross = [float(v) for v, a, b in zip(values, acc["latency"], acc["monty"]) if a > b]
-            out["crossover_sigma"] = cross[0] if cross else None
+            # paired over seeds: latency - monty; the crossover is the smallest sigma whose 95 % CI is above 0
+            diffs = []
+            for v in values:
+                d = ci95([per_seed[v][s]["latency"]["accuracy"] - per_seed[v][s]["monty"]["accuracy"]
+                          for s in per_seed[v]])
+                d["value"] = v
+                diffs.append(d)
+            out["latency_minus_monty"] = diffs
+            cross = [d["value"] for d in diffs if d["ci95"] is not None and d["mean"] - d["ci95"] > 0]
+            out["crossover_sigma"] = float(cross[0]) if cross else None
     return out
 
 
@@ -320,8 +332,10 @@ def table(result: dict) -> str:
                      + markdown_table(["method", "slope (ours)"], rows))
         if "crossover_sigma" in result:
             c = result["crossover_sigma"]
-            lines.append(f"\nCrossover sigma (smallest sigma where timing-decoded displacement, `latency`, is more "
-                         f"accurate than sensed coordinates, `monty`): "
+            rows = [[str(d["value"]), _fmt(d)] for d in result["latency_minus_monty"]]
+            lines.append("\nTiming-decoded vs sensed displacement, `latency` - `monty` (paired over seeds):\n\n"
+                         + markdown_table(["sigma", "difference (ours)"], rows)
+                         + f"\nCrossover sigma (smallest sigma whose 95 % CI of `latency` - `monty` is above 0): "
                          f"{'none in range' if c is None else c}.\n")
     if pred == "h3":
         rows = []
@@ -331,6 +345,12 @@ def table(result: dict) -> str:
                          _fmt(r["seen_accuracy"])])
         lines.append(markdown_table(["method", "held-out (ours)", "held-out (paper)", "seen arrangements (ours)"],
                                     rows))
+    if pred == "h1" and result.get("objects"):
+        last = result["rows"][-1]
+        show = [m for m in methods if "per_class" in last[m]]
+        rows = [[o] + [f"{100 * last[m]['per_class'][i]:.1f} %" for m in show] for i, o in enumerate(result["objects"])]
+        lines.append(f"\nPer object at k = {last['value']} (mean over seeds):\n\n"
+                     + markdown_table(["object"] + [f"{m} (ours)" for m in show], rows))
     lines.append(f"\nPaper: {result['paper'] if pred != 'h3' else 'temporal ~0.72 vs dense ~0.47 held out'}. "
                  f"Mean ± 95 % CI (t) over {result['seeds']} seeds; task `{result['task']}`; chance "
                  f"{100 * result['chance']:.1f} %. Methods read: "

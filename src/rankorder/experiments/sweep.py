@@ -121,7 +121,7 @@ def _client(scheduler: str | None, workers: int):
 
     if scheduler:
         return Client(scheduler), None
-    cluster = LocalCluster(n_workers=1, threads_per_worker=workers, processes=False, dashboard_address=None)
+    cluster = LocalCluster(n_workers=1, threads_per_worker=workers, processes=False, dashboard_address=":0")
     return Client(cluster), cluster
 
 
@@ -136,6 +136,8 @@ def run(config: str | Path | dict, out: str | Path, scheduler: str | None = None
     workers = check.count(workers, "workers")
     points, seeds = expand(cfg), _seeds(cfg)
     out = Path(out)
+    for stale in (out / "cache").glob("*/.seed-*.tmp"):  # a write cut off by a kill
+        stale.unlink(missing_ok=True)
     todo = [(p, s) for p in points for s in seeds if not cache_file(out, p, s).exists()]
     total = len(points) * len(seeds)
     computed = 0
@@ -171,7 +173,7 @@ def summarise(out: Path, points: list[dict], seeds: list[int]) -> dict:
     rows, md = [], []
     for p in points:
         runs = [json.loads(cache_file(out, p, s).read_text())["result"] for s in seeds]
-        stats = {m: {key: P.ci95([r[m][key] for r in runs]) for key in runs[0][m] if key != "confusion"}
+        stats = {m: {key: P.ci95([r[m][key] for r in runs]) for key in runs[0][m] if key not in ("confusion", "per_class")}
                  for m in p["methods"]}
         rows.append({"point": p, "seeds": seeds, "stats": stats})
         label = f"{p['prediction']} {p['task']}" + (f" {P.VALUE_NAME[p['prediction']]}={p['value']}"
