@@ -16,7 +16,7 @@ def test_h1_metrics_and_determinism():
     a = P.evaluate("h1", "synthetic", ["temporal", "dense", "ordered"], seed=1, value=4, params=SMALL)
     b = P.evaluate("h1", "synthetic", ["temporal", "dense", "ordered"], seed=1, value=4, params=SMALL)
     assert a == b
-    assert set(a["temporal"]) == {"accuracy", "per_class", "reached_90", "contacts_to_90", "final_true_evidence"}
+    assert set(a["temporal"]) == {"accuracy", "per_class", "confusion", "reached_90", "contacts_to_90", "final_true_evidence"}
     assert "reached_90" not in a["ordered"]
     assert len(a["dense"]["per_class"]) == 6
     c = P.evaluate("h1", "synthetic", ["dense"], seed=2, value=4, params=SMALL)

@@ -169,9 +169,15 @@ def decide(method: str, train: Traversals, test: Traversals, *, options: Options
         if importlib.util.find_spec("rankorder.experiments.network") is None:
             raise check.RankorderError("method 'network': the network method needs backend support "
                                        "(rankorder.experiments.network), which this installation does not have")
+        if options.backend == "algorithm":
+            raise check.RankorderError("method 'network' needs a simulator backend (--backend NAME), got 'algorithm'")
         from rankorder.experiments.network import network_decisions
+        from rankorder.experiments.objects import onsets as regular_onsets
 
-        r = network_decisions(options, train.features, train.labels, test.features, test.onsets, **backend_options)
+        # the hook takes one onset vector for every traversal: the regular contact period. With the default
+        # relative timing the algorithm's decisions do not depend on onsets.
+        r = network_decisions(options, train.features, train.labels, test.features, regular_onsets(test.k),
+                              **backend_options)
         out["pred"] = np.asarray(r["pred"])
     else:
         check_methods([method])

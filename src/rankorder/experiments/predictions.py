@@ -108,7 +108,7 @@ H3_TRAIN_SECTORS = [(q * np.pi / 2, q * np.pi / 2 + np.pi / 4) for q in range(4)
 H3_TEST_SECTORS = [(lo + np.pi / 4, hi + np.pi / 4) for lo, hi in H3_TRAIN_SECTORS]
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=64)
 def _data(prediction: str, task: str, seed: int, params: TaskParams):
     """(train, test[, seen]) traversals of one seed; cached in memory only."""
     rng = np.random.default_rng([seed, PREDICTIONS.index(prediction), TASKS.index(task)])
@@ -171,7 +171,8 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
         for m in methods:
             d = M.decide(m, tr, te, options=options, radius=r, evidence=m in ("temporal", "dense"), **backend_options)
             res = {"accuracy": float(np.mean(d["pred"] == te.labels)),
-                   "per_class": [float(np.mean(d["pred"][te.labels == c] == c)) for c in np.unique(te.labels)]}
+                   "per_class": [float(np.mean(d["pred"][te.labels == c] == c)) for c in np.unique(te.labels)],
+                   "confusion": _confusion(te.labels, d["pred"], int(te.labels.max()) + 1)}
             if "evidence" in d:
                 ev = d["evidence"][np.arange(len(te.labels)), :, te.labels]        # (T, k-1) true-class evidence
                 reached = ev >= CONFIDENCE
@@ -188,6 +189,12 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
         for m in methods:
             d = M.decide(m, tr, te, options=options, radius=r, **backend_options)
             out[m] = {"accuracy": float(np.mean(d["pred"] == te.labels))}
+        true = te.locations - te.locations[:, :1]
+        out["diagnostics"] = {  # mean error of each contact's displacement from the first, world units
+            "latency_displacement_error": float(np.linalg.norm(
+                (M.latency_displacement(te) - true)[:, 1:, :2], axis=-1).mean()),
+            "coordinate_displacement_error": float(np.linalg.norm(
+                (M.coordinate_displacement(te) - true)[:, 1:], axis=-1).mean())}
     else:
         seen = data[2]
         n = int(max(train.labels.max(), test.labels.max())) + 1
@@ -198,6 +205,20 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
                       "seen_accuracy": float(np.mean(again == seen.labels)),
                       "confusion": _confusion(test.labels, held, n)}
     return out
+
+
+def packet_stats(trav: tasks.Traversals) -> dict:
+    """How many neurons the paper's encoder fires per contact (threshold 0.1, strict).
+
+    A packet of one spike has no internal order: with relative timing it pairs
+    with the next packet's first spike at dt = 0, which STDP ignores.
+    """
+    from rankorder.algorithm import SpikeEncoder
+
+    n = (~np.isnan(SpikeEncoder().encode_times(trav.features))).sum(-1)       # (T, k)
+    small = n <= 1
+    return {"spikes_per_packet": float(n.mean()), "at_most_one_spike": float(small.mean()),
+            "at_most_one_spike_per_class": [float(small[trav.labels == c].mean()) for c in np.unique(trav.labels)]}
 
 
 # ---------------------------------------------------------------- statistics
@@ -226,6 +247,8 @@ def summarise(prediction: str, methods, values, per_seed: dict) -> dict:
                 row[m]["per_class"] = np.mean([r[m]["per_class"] for r in runs], axis=0).tolist()
             if "confusion" in runs[0][m]:
                 row[m]["confusion"] = np.sum([r[m]["confusion"] for r in runs], axis=0).tolist()
+        if "diagnostics" in runs[0]:
+            row["diagnostics"] = {key: ci95([r["diagnostics"][key] for r in runs]) for key in runs[0]["diagnostics"]}
         rows.append(row)
     out = {"rows": rows}
     acc = {m: [r[m]["accuracy"]["mean"] for r in rows] for m in methods}
@@ -273,18 +296,24 @@ def run(prediction: str, task: str, seeds: int = 10, methods=M.DEFAULT_METHODS, 
         raise check.RankorderError(f"k must be <= contacts ({tp.contacts}), got {max(values)}")
     options = options or Options()
     per_seed: dict = {v: {} for v in values}
+    packets = []
     with progress.bar(f"{prediction} {task}", len(values) * seeds, options.progress) as advance:
         for s in range(seeds):
             opts = replace(options, seed=s)
             for v in values:
                 per_seed[v][s] = evaluate(prediction, task, methods, s, v, tp, opts, **backend_options)
                 advance()
+            packets.append(packet_stats(_data(prediction, task, s, tp)[1]))
     _data.cache_clear()
     result = {"experiment": prediction, "task": task, "methods": list(methods), "seeds": seeds,
               "value_name": VALUE_NAME[prediction], "values": list(values), "params": asdict(tp),
               "options": options.as_dict(), **summarise(prediction, methods, values, per_seed),
               "chance": 1.0 / _n_classes(prediction, task, tp), "paper": PAPER[prediction],
-              "uses": {m: M.USES[m] for m in methods}}
+              "uses": {m: M.USES[m] for m in methods},
+              "packets": {"spikes_per_packet": ci95([p["spikes_per_packet"] for p in packets]),
+                          "at_most_one_spike": ci95([p["at_most_one_spike"] for p in packets]),
+                          "at_most_one_spike_per_class": np.mean([p["at_most_one_spike_per_class"]
+                                                                  for p in packets], axis=0).tolist()}}
     if task == "tactile":
         result["objects"] = list(tactile.object_names(tp.objects))
     return result
@@ -310,8 +339,14 @@ def table(result: dict) -> str:
     name = result["value_name"]
     lines = []
     if pred in ("h1", "h2"):
-        rows = [[str(r["value"])] + [_fmt(r[m]["accuracy"]) for m in methods] for r in result["rows"]]
-        lines.append(markdown_table([name] + [f"{m} (ours)" for m in methods], rows))
+        diag = pred == "h2" and "diagnostics" in result["rows"][0]
+        rows = [[str(r["value"])] + [_fmt(r[m]["accuracy"]) for m in methods]
+                + ([_fmt(r["diagnostics"]["coordinate_displacement_error"], percent=False),
+                    _fmt(r["diagnostics"]["latency_displacement_error"], percent=False)] if diag else [])
+                for r in result["rows"]]
+        lines.append(markdown_table([name] + [f"{m} (ours)" for m in methods]
+                                    + (["coordinate displacement error", "timing displacement error (x-y)"]
+                                       if diag else []), rows))
     if pred == "h1":
         last = result["rows"][-1]
         ev = [m for m in methods if "reached_90" in last[m]]
@@ -345,12 +380,22 @@ def table(result: dict) -> str:
                          _fmt(r["seen_accuracy"])])
         lines.append(markdown_table(["method", "held-out (ours)", "held-out (paper)", "seen arrangements (ours)"],
                                     rows))
+    pk = result.get("packets")
     if pred == "h1" and result.get("objects"):
         last = result["rows"][-1]
         show = [m for m in methods if "per_class" in last[m]]
-        rows = [[o] + [f"{100 * last[m]['per_class'][i]:.1f} %" for m in show] for i, o in enumerate(result["objects"])]
-        lines.append(f"\nPer object at k = {last['value']} (mean over seeds):\n\n"
-                     + markdown_table(["object"] + [f"{m} (ours)" for m in show], rows))
+        share = {m: np.asarray(last[m]["confusion"]).sum(0) / max(np.asarray(last[m]["confusion"]).sum(), 1)
+                 for m in show}
+        rows = [[o] + [f"{100 * last[m]['per_class'][i]:.1f} % ({100 * share[m][i]:.0f} %)" for m in show]
+                + ([f"{100 * pk['at_most_one_spike_per_class'][i]:.0f} %"] if pk else [])
+                for i, o in enumerate(result["objects"])]
+        lines.append(f"\nPer object at k = {last['value']}: accuracy (share of all decisions naming the object):\n\n"
+                     + markdown_table(["object"] + [f"{m} (ours)" for m in show]
+                                      + (["packets of <= 1 spike"] if pk else []), rows))
+    if pk:
+        lines.append(f"\nSpike packets (test contacts): {pk['spikes_per_packet']['mean']:.2f} spikes per packet; "
+                     f"{100 * pk['at_most_one_spike']['mean']:.1f} % of packets have at most one spike and so carry "
+                     f"no order.\n")
     lines.append(f"\nPaper: {result['paper'] if pred != 'h3' else 'temporal ~0.72 vs dense ~0.47 held out'}. "
                  f"Mean ± 95 % CI (t) over {result['seeds']} seeds; task `{result['task']}`; chance "
                  f"{100 * result['chance']:.1f} %. Methods read: "
