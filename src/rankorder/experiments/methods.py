@@ -134,12 +134,16 @@ def dense_evidence(train: Traversals, test: Traversals, lam: float) -> np.ndarra
 
 
 def decide(method: str, train: Traversals, test: Traversals, *, options: Options | None = None,
-           radius: float = 1.0, lam: float = 0.5, evidence: bool = False, **backend_options) -> dict:
+           radius: float = 1.0, lam: float = 0.5, evidence: bool = False, cache: dict | None = None,
+           **backend_options) -> dict:
     """Train ``method`` on ``train``, decide on ``test``: ``{"pred": labels[, "evidence": (T, steps, C)]}``.
 
     ``evidence`` (temporal and dense only) is the accumulator's normalised
-    evidence after each contact from the second on: (T, k-1, C).
+    evidence after each contact from the second on: (T, k-1, C). ``cache``,
+    a dict the caller keeps for one (train, test) pair, lets ``fused`` reuse
+    the ``monty`` and ``latency`` matchers' scores.
     """
+    cache = {} if cache is None else cache
     options = options or Options()
     out: dict = {}
     if method == "temporal":
@@ -158,13 +162,14 @@ def decide(method: str, train: Traversals, test: Traversals, *, options: Options
         # models are learned from the true training locations (Monty's supervised learning phase is
         # told where the sensor is); only inference sees coordinate estimates or timing
         total = 0.0
-        if method in ("monty", "fused"):
-            m = DisplacementMatcher(radius, dims=3).fit(train.locations, train.features, train.labels)
-            total = total + m.scores(coordinate_displacement(test), test.features)
-        if method in ("latency", "fused"):
-            m = DisplacementMatcher(radius, dims=2).fit(train.locations, train.features, train.labels)
-            total = total + m.scores(latency_displacement(test), test.features)
-        out["pred"] = m.classes_[np.argmax(total, axis=1)]
+        for part, dims, disp in (("monty", 3, coordinate_displacement), ("latency", 2, latency_displacement)):
+            if method in (part, "fused"):
+                if (part, radius) not in cache:
+                    m = DisplacementMatcher(radius, dims=dims).fit(train.locations, train.features, train.labels)
+                    cache[(part, radius)] = (m.classes_, m.scores(disp(test), test.features))
+                classes, scores = cache[(part, radius)]
+                total = total + scores
+        out["pred"] = classes[np.argmax(total, axis=1)]
     elif method == "network":
         if importlib.util.find_spec("rankorder.experiments.network") is None:
             raise check.RankorderError("method 'network': the network method needs backend support "

@@ -98,7 +98,7 @@ def check_task(task: str) -> str:
 
 
 def radius(task: str) -> float:
-    """The matchers' location tolerance: half the contact spacing of the task."""
+    """The matchers' location tolerance: half the synthetic spacing (2); 0.8 tactile readings (0.6)."""
     return 1.0 if task == "synthetic" else tactile.Sensor().spacing * 0.8
 
 
@@ -168,8 +168,10 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
     if prediction == "h1":
         k = check.count(int(value), "k", minimum=2)
         tr, te = train.take(k), test.take(k)
+        cache: dict = {}
         for m in methods:
-            d = M.decide(m, tr, te, options=options, radius=r, evidence=m in ("temporal", "dense"), **backend_options)
+            d = M.decide(m, tr, te, options=options, radius=r, evidence=m in ("temporal", "dense"), cache=cache,
+                         **backend_options)
             res = {"accuracy": float(np.mean(d["pred"] == te.labels)),
                    "per_class": [float(np.mean(d["pred"][te.labels == c] == c)) for c in np.unique(te.labels)],
                    "confusion": _confusion(te.labels, d["pred"], int(te.labels.max()) + 1)}
@@ -186,8 +188,9 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
         k = min(H2_K, train.k)
         noise_rng = np.random.default_rng([seed, 2, int(round(sigma * 1000))])
         tr, te = train.take(k), tasks.coordinate_noise(test.take(k), sigma, noise_rng)
+        cache = {}
         for m in methods:
-            d = M.decide(m, tr, te, options=options, radius=r, **backend_options)
+            d = M.decide(m, tr, te, options=options, radius=r, cache=cache, **backend_options)
             out[m] = {"accuracy": float(np.mean(d["pred"] == te.labels))}
         true = te.locations - te.locations[:, :1]
         out["diagnostics"] = {  # mean error of each contact's displacement from the first, world units
@@ -198,9 +201,11 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
     else:
         seen = data[2]
         n = int(max(train.labels.max(), test.labels.max())) + 1
+        c_held: dict = {}
+        c_seen: dict = {}
         for m in methods:
-            held = M.decide(m, train, test, options=options, radius=r, **backend_options)["pred"]
-            again = M.decide(m, train, seen, options=options, radius=r, **backend_options)["pred"]
+            held = M.decide(m, train, test, options=options, radius=r, cache=c_held, **backend_options)["pred"]
+            again = M.decide(m, train, seen, options=options, radius=r, cache=c_seen, **backend_options)["pred"]
             out[m] = {"accuracy": float(np.mean(held == test.labels)),
                       "seen_accuracy": float(np.mean(again == seen.labels)),
                       "confusion": _confusion(test.labels, held, n)}
@@ -440,6 +445,9 @@ def figure(result: dict, path: Path) -> None:
             cm = np.asarray(row[m]["confusion"], dtype=float)
             cm = cm / np.maximum(cm.sum(1, keepdims=True), 1)
             a.imshow(cm, vmin=0, vmax=1, cmap="Blues")
+            names = result.get("objects") or [str(i) for i in range(cm.shape[0])]
+            a.set_xticks(range(cm.shape[0]), names, rotation=90, fontsize=7)
+            a.set_yticks(range(cm.shape[0]), names, fontsize=7)
             a.set_title(f"{m}: held-out confusion")
             a.set_xlabel("predicted")
             a.set_ylabel("true")
