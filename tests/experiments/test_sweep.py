@@ -120,3 +120,13 @@ def test_killed_sweep_process_resumes(tmp_path):
     assert f"12 tasks: {cached} cached, {12 - cached} computed" in done.stdout
     after = stamps(out)
     assert all(after[p] == t for p, t in before.items()) and len(after) == 12
+
+
+def test_existing_scheduler(tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", scheduler_port=0,
+                      dashboard_address=":0") as cluster:
+        r = sweep.run(config(1, ks=(2,)), tmp_path, scheduler=cluster.scheduler_address)
+    assert (r["total"], r["computed"]) == (2, 2)
+    assert len(stamps(tmp_path)) == 2

@@ -215,8 +215,9 @@ def evaluate(prediction: str, task: str, methods, seed: int, value=None, params:
 def packet_stats(trav: tasks.Traversals) -> dict:
     """How many neurons the paper's encoder fires per contact (threshold 0.1, strict).
 
-    A packet of one spike has no internal order: with relative timing it pairs
-    with the next packet's first spike at dt = 0, which STDP ignores.
+    A packet of one spike has no internal order, and with relative timing two
+    such packets in a row pair at dt = 0, which STDP ignores and the causal
+    mask excludes.
     """
     from rankorder.algorithm import SpikeEncoder
 
@@ -399,8 +400,8 @@ def table(result: dict) -> str:
                                       + (["packets of <= 1 spike"] if pk else []), rows))
     if pk:
         lines.append(f"\nSpike packets (test contacts): {pk['spikes_per_packet']['mean']:.2f} spikes per packet; "
-                     f"{100 * pk['at_most_one_spike']['mean']:.1f} % of packets have at most one spike and so carry "
-                     f"no order.\n")
+                     f"{100 * pk['at_most_one_spike']['mean']:.1f} % of packets have at most one spike (no order within "
+                     f"the packet; two in a row pair at dt = 0, which STDP ignores).\n")
     lines.append(f"\nPaper: {result['paper'] if pred != 'h3' else 'temporal ~0.72 vs dense ~0.47 held out'}. "
                  f"Mean ± 95 % CI (t) over {result['seeds']} seeds; task `{result['task']}`; chance "
                  f"{100 * result['chance']:.1f} %. Methods read: "
