@@ -425,6 +425,7 @@ def figure(result: dict, path: Path) -> None:
         ax.set_ylim(0, 1.05)
         ax.set_title(f"{pred.upper()} ({result['task']}), mean ± 95 % CI, {result['seeds']} seeds")
         ax.legend(fontsize=7)
+        fig.text(0.01, 0.015, f"paper: {PAPER[pred]}", fontsize=6, wrap=True)
     else:
         show = [m for m in ("temporal", "dense") if m in methods] or methods[:2]
         fig, ax = plt.subplots(1, 1 + len(show), figsize=(4.2 * (1 + len(show)), 3.8), squeeze=False)
@@ -452,6 +453,6 @@ def figure(result: dict, path: Path) -> None:
             a.set_title(f"{m}: held-out confusion")
             a.set_xlabel("predicted")
             a.set_ylabel("true")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1) if pred in ("h1", "h2") else None)
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)
