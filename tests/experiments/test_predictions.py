@@ -106,3 +106,12 @@ def test_h1_tactile_small():
 def test_bad_arguments(call, fragment):
     with pytest.raises(RankorderError, match=fragment):
         call()
+
+
+def test_h1_contacts_to_dense_accuracy_at_8():
+    acc = {"temporal": {2: 0.5, 4: 0.7, 6: 0.81, 8: 0.9}, "dense": {2: 0.3, 4: 0.6, 6: 0.7, 8: 0.8}}
+    per_seed = {k: {s: {m: {"accuracy": acc[m][k] + 0.01 * s} for m in acc} for s in range(3)}
+                for k in (2, 4, 6, 8)}
+    d = P.summarise("h1", ["temporal", "dense"], (2, 4, 6, 8), per_seed)["derived"]
+    assert d["dense_accuracy_at_8"] == pytest.approx(0.81)
+    assert d["temporal_contacts_to_dense_at_8"] == 6 and d["dense_contacts_to_dense_at_8"] == 8
