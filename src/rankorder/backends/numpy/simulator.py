@@ -7,6 +7,18 @@
    weights, to arrive at k + delay;
 4. every plastic projection with learning on updates its traces and weights
    (Lava's Loihi2FLearningRule, floating point, t_epoch = 1), then clips.
+
+It computes exactly those floating-point operations, element by element, but
+skips work whose result is known (docs/performance.md):
+
+- a population with nothing arriving, no reset due, and a state the last
+  step left unchanged without spiking is at a fixed point: it is not updated;
+- a projection delivers only the rows of presynaptic neurons that spiked
+  (dense rows summed in index order; sparse explicit projections as CSR rows);
+- STDP touches only the rows of pre spikes and the columns of post spikes
+  (every other synapse gets ``W + 0.0``, then a clip that cannot act on a
+  weight already within bounds); a trace that is still all zeros is not decayed;
+- spikes are recorded as indices, never as a (trials, steps, size) raster.
 """
 
 from __future__ import annotations
@@ -19,6 +31,8 @@ from rankorder.backends.base import Result, learning_switches, run_biases, spike
 from rankorder.errors import RankorderError
 from rankorder.model import Network, check_stimulus
 
+SPARSE_DENSITY = 0.25  # an explicit static projection at or below this density delivers through CSR rows
+
 
 class _Proj:
     """A projection's run-time form: signed weights, delivery, and STDP state."""
@@ -27,16 +41,81 @@ class _Proj:
         self.spec = p
         self.diag = p.connector == "one_to_one"
         self.mask = p.mask
+        self.full = bool(p.mask.all())  # every synapse exists: the mask cannot change a weight
         self.w = np.array(p.signed_weights, dtype=float)  # (pre, post); current weights
         self.stdp = p.plasticity
+        self.clean = True  # plastic weights are within [w_min, w_max] on the mask and 0 off it
         if self.stdp is not None:
             self.dx, self.dy = self.stdp.trace_decay(dt)
+        self.sparse = (not self.diag and self.stdp is None and p.connector == "explicit"
+                       and p.mask.sum() <= SPARSE_DENSITY * p.mask.size)
+        if self.sparse:  # CSR by presynaptic neuron, columns ascending within a row
+            rows, cols = np.nonzero(p.mask)
+            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=p.mask.shape[0]))])
+            self.indices = cols.astype(np.int64)
+            self.data = self.w[rows, cols]
 
     def deliver(self, s_pre: np.ndarray) -> np.ndarray:
-        """(trials, pre) spikes -> (trials, post) input."""
+        """(trials, pre) spikes -> (trials, post) input: the sum over spiking rows, in row order."""
+        trials = s_pre.shape[0]
+        n_post = self.w.shape[1]
         if self.diag:
             return s_pre * np.diagonal(self.w)
-        return s_pre.astype(float) @ self.w
+        if self.sparse:
+            b, i = np.nonzero(s_pre)
+            lengths = self.indptr[i + 1] - self.indptr[i]
+            total = int(lengths.sum())
+            if total == 0:
+                return np.zeros((trials, n_post))
+            ends = np.cumsum(lengths)
+            pos = np.arange(total) + np.repeat(self.indptr[i] - (ends - lengths), lengths)
+            target = np.repeat(b * n_post, lengths) + self.indices[pos]
+            return np.bincount(target, self.data[pos], minlength=trials * n_post).reshape(trials, n_post)
+        if trials == 1:
+            rows = np.flatnonzero(s_pre[0])
+            if rows.size == 1:
+                return self.w[rows[0]]
+            return self.w[rows].sum(axis=0)
+        rows = np.flatnonzero(s_pre.any(axis=0))
+        return s_pre[:, rows].astype(float) @ self.w[rows]
+
+    def learn(self, s_pre: np.ndarray, s_post: np.ndarray) -> None:
+        """One step of STDP; ``s_pre``/``s_post`` are one trial's bool spikes of this step."""
+        st = self.stdp
+        pre_any, post_any = s_pre.any(), s_post.any()
+        if self.x_live or pre_any:
+            self.x = self.x * self.dx + s_pre
+            self.x_live = True
+        if self.y_live or post_any:
+            self.y = self.y * self.dy + s_post
+            self.y_live = True
+        if not (pre_any or post_any):
+            return
+        sp, sq = s_pre.astype(float), s_post.astype(float)
+        w = self.w
+        if not self.clean:  # weights set from outside: the first update clips and masks them all, as written
+            w += st.A_plus * np.outer(self.x, sq) - st.A_minus * np.outer(sp, self.y)
+            np.clip(w, st.w_min, st.w_max, out=w)
+            w *= self.mask
+            self.clean = True
+            return
+        rows, cols = np.flatnonzero(s_pre), np.flatnonzero(s_post)
+        new_cols = new_rows = None
+        if cols.size:
+            new_cols = w[:, cols] + (st.A_plus * np.outer(self.x, sq[cols]) - st.A_minus * np.outer(sp, self.y[cols]))
+            new_cols = np.minimum(np.maximum(new_cols, st.w_min), st.w_max)
+            if not self.full:
+                new_cols *= self.mask[:, cols]
+        if rows.size:
+            new_rows = w[rows] + (st.A_plus * np.outer(self.x[rows], sq) - st.A_minus * np.outer(sp[rows], self.y))
+            new_rows = np.minimum(np.maximum(new_rows, st.w_min), st.w_max)
+            if not self.full:
+                new_rows *= self.mask[rows]
+        # both computed from the weights before this step; they agree where a row meets a column
+        if new_cols is not None:
+            w[:, cols] = new_cols
+        if new_rows is not None:
+            w[rows] = new_rows
 
 
 class CompiledNumpy:
@@ -56,7 +135,9 @@ class CompiledNumpy:
             w = np.asarray(w, dtype=float)
             if w.shape != plastic[name].w.shape:
                 raise RankorderError(f"set_weights: {name!r} needs shape {plastic[name].w.shape}, got {w.shape}")
-            plastic[name].w = w * plastic[name].mask
+            p = plastic[name]
+            p.w = w * p.mask
+            p.clean = bool(np.all((p.w >= p.stdp.w_min) & (p.w <= p.stdp.w_max) | ~p.mask))
 
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
@@ -64,6 +145,7 @@ class CompiledNumpy:
         net = self.network
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise RankorderError(f"steps must be a positive integer, got {steps!r}")
+        steps = int(steps)
         rasters, trials = check_stimulus(net, stimulus, steps)
         learn = learning_switches(net, learning)
         if any(learn.values()) and trials != 1:
@@ -71,61 +153,102 @@ class CompiledNumpy:
         biases = run_biases(net, bias, trials)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
+        # per population: the ring of inputs in flight, one slot per delay into it (+1)
+        depth = [1 + max((q.spec.delay for q in self._projs if q.spec.post == p.name), default=0) for p in pops]
+        ring = [np.zeros((d, trials, p.size)) for d, p in zip(depth, pops)]
+        pending = [np.zeros(d, dtype=bool) for d in depth]  # slot holds something
         u = [np.zeros((trials, p.size)) for p in pops]
         v = [np.zeros((trials, p.size)) for p in pops]
         ref_end = [np.full((trials, p.size), -1, dtype=np.int64) for p in pops]
-        out = {p.name: np.zeros((trials, steps, p.size), dtype=bool) for p in pops}
-        out.update(rasters)
-        max_delay = max((p.spec.delay for p in self._projs), default=1)
-        ring = [np.zeros((max_delay + 1, trials, p.size)) for p in pops]
+        keep_u = [1.0 - p.du for p in pops]
+        keep_v = [1.0 - p.dv for p in pops]
+        bias_of = [biases[p.name] for p in pops]
+        stable = [False] * len(pops)
+        silent = {p.name: np.zeros((trials, p.size), dtype=bool) for p in pops}
+        recorded: list[list[tuple[int, np.ndarray, np.ndarray]]] = [[] for _ in pops]
+        input_any = {name: r.any(axis=(0, 2)) for name, r in rasters.items()}
         plastic = [p for p in self._projs if p.stdp is not None and learn[p.spec.name]]
         for p in plastic:
-            p.x = np.zeros((trials, p.w.shape[0]))
-            p.y = np.zeros((trials, p.w.shape[1]))
+            p.x = np.zeros(p.w.shape[0])
+            p.y = np.zeros(p.w.shape[1])
+            p.x_live = p.y_live = False
         history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in self._projs
                    if p.stdp is not None} if record_weights else None
+        routes = [(p, p.spec.pre, idx[p.spec.post], p.spec.delay) for p in self._projs]
         spikes_now: dict[str, np.ndarray] = {}
+        fired: dict[str, bool] = {}
         for k in range(steps):
-            slot = k % (max_delay + 1)
             for name, r in rasters.items():
+                fired[name] = bool(input_any[name][k])
                 spikes_now[name] = r[:, k, :]
             for i, p in enumerate(pops):
-                a_in = ring[i][slot].copy()
-                ring[i][slot] = 0.0
-                if p.reset_interval and k % p.reset_interval == p.reset_offset:
-                    u[i][:] = 0.0
-                    v[i][:] = 0.0
-                u[i] = u[i] * (1.0 - p.du) + a_in
+                slot = k % depth[i]
+                has_in = pending[i][slot]
+                reset = p.reset_interval and k % p.reset_interval == p.reset_offset
+                if stable[i] and not has_in and not reset:
+                    fired[p.name] = False
+                    spikes_now[p.name] = silent[p.name]
+                    continue
+                if reset:
+                    u[i].fill(0.0)
+                    v[i].fill(0.0)
+                if has_in:
+                    a_in = ring[i][slot]
+                    un = u[i] * keep_u[i] + a_in
+                    a_in.fill(0.0)
+                    pending[i][slot] = False
+                else:
+                    un = u[i] * keep_u[i]
                 if p.refractory:
                     free = ref_end[i] < k
-                    v[i] = np.where(free, v[i] * (1.0 - p.dv) + u[i] + biases[p.name], v[i])
+                    vn = np.where(free, v[i] * keep_v[i] + un + bias_of[i], v[i])
                 else:
-                    v[i] = v[i] * (1.0 - p.dv) + u[i] + biases[p.name]
-                s = v[i] > p.vth
-                v[i][s] = 0.0
-                if p.refractory:
-                    ref_end[i][s] = k + p.refractory
-                out[p.name][:, k, :] = s
+                    vn = v[i] * keep_v[i] + un + bias_of[i]
+                s = vn > p.vth
+                any_s = bool(s.any())
+                if any_s:
+                    vn[s] = 0.0
+                    if p.refractory:
+                        ref_end[i][s] = k + p.refractory
+                    b, n = np.nonzero(s)
+                    recorded[i].append((k, b, n))
+                    stable[i] = False
+                elif has_in or reset or (p.refractory and ref_end[i].max() >= k):
+                    stable[i] = False
+                else:  # nothing arrived: if nothing moved either, nothing will until something arrives
+                    stable[i] = np.array_equal(un, u[i]) and np.array_equal(vn, v[i])
+                u[i], v[i] = un, vn
+                fired[p.name] = any_s
                 spikes_now[p.name] = s
-            for p in self._projs:
-                s_pre = spikes_now[p.spec.pre]
-                if s_pre.any():
-                    ring[idx[p.spec.post]][(k + p.spec.delay) % (max_delay + 1)] += p.deliver(s_pre)
+            for p, pre, post, delay in routes:
+                if fired[pre]:
+                    d = depth[post]
+                    slot = (k + delay) % d
+                    ring[post][slot] += p.deliver(spikes_now[pre])
+                    pending[post][slot] = True
             for p in plastic:
-                s_pre = spikes_now[p.spec.pre][0].astype(float)
-                s_post = spikes_now[p.spec.post][0].astype(float)
-                p.x = p.x * p.dx + s_pre
-                p.y = p.y * p.dy + s_post
-                if s_pre.any() or s_post.any():
-                    p.w += p.stdp.A_plus * np.outer(p.x[0], s_post) - p.stdp.A_minus * np.outer(s_pre, p.y[0])
-                    np.clip(p.w, p.stdp.w_min, p.stdp.w_max, out=p.w)
-                    p.w *= p.mask
+                p.learn(spikes_now[p.spec.pre][0], spikes_now[p.spec.post][0])
             if history is not None:
                 for p in self._projs:
                     if p.stdp is not None:
                         history[p.spec.name][k] = p.w
-        return Result(net, steps, trials, {name: spikes_from_raster(r) for name, r in out.items()},
-                      self.weights, history, backend="numpy", settings={})
+        spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
+        for i, p in enumerate(pops):
+            spikes[p.name] = _spike_array(recorded[i], trials)
+        return Result(net, steps, trials, spikes, self.weights, history, backend="numpy", settings={})
+
+
+def _spike_array(rec: list[tuple[int, np.ndarray, np.ndarray]], trials: int) -> np.ndarray:
+    """Recorded (step, trials, neurons) -> (n, 3) (trial, step, neuron), sorted as ``np.argwhere`` of a raster."""
+    if not rec:
+        return np.zeros((0, 3), dtype=np.int64)
+    out = np.empty((sum(len(b) for _, b, _ in rec), 3), dtype=np.int64)
+    out[:, 0] = np.concatenate([b for _, b, _ in rec])
+    out[:, 1] = np.concatenate([np.full(len(b), k) for k, b, _ in rec])
+    out[:, 2] = np.concatenate([n for _, _, n in rec])
+    if trials > 1:  # recorded step by step; within a trial that is already (step, neuron) order
+        out = out[np.argsort(out[:, 0], kind="stable")]
+    return out
 
 
 class NumpyBackend:

@@ -1,0 +1,110 @@
+"""The fast reference gives bit for bit what the literal loop (tests/backends/literal.py) gives.
+
+The conformance suite holds other backends to the reference; this holds the
+reference's shortcuts (skipped fixed points, row/column STDP, CSR delivery,
+index spike recording) to the semantics as first written.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from rankorder.backends.numpy import BACKEND
+from rankorder.backends.numpy.simulator import SPARSE_DENSITY
+from rankorder.experiments.common import add_noise
+from rankorder.model import LIF, STDP, Network, Projection, SpikeInput, traversal_network
+from rankorder.model import traversal as tv
+from tests.backends.literal import CompiledNumpy as Literal
+from tests.conformance import scenarios
+
+
+def assert_identical(a, b):
+    assert a.steps == b.steps and a.trials == b.trials
+    assert a.spikes.keys() == b.spikes.keys()
+    for pop in a.spikes:
+        assert a.spikes[pop].shape[1:] == (3,) and b.spikes[pop].dtype == np.int64
+        assert np.array_equal(a.spikes[pop], b.spikes[pop]), pop
+    assert a.weights.keys() == b.weights.keys()
+    for name in a.weights:
+        assert np.array_equal(a.weights[name], b.weights[name]), name
+    assert (a.weight_history is None) == (b.weight_history is None)
+    for name in a.weight_history or {}:
+        assert np.array_equal(a.weight_history[name], b.weight_history[name]), name
+
+
+def both(net, runs, before=None):
+    lit, fast = Literal(net), BACKEND.compile(net)
+    if before:
+        before(lit)
+        before(fast)
+    for r in runs:
+        assert_identical(lit.run(**r), fast.run(**r))
+    return fast
+
+
+@pytest.mark.parametrize("scen", sorted(scenarios.ALL))
+def test_scenarios(scen):
+    both(*scenarios.ALL[scen]())
+
+
+def random_network(seed: int):
+    """Larger than the conformance ones: refractory and reset populations, sparse masks, busy inputs."""
+    rng = np.random.default_rng(seed)
+    inputs = tuple(SpikeInput(f"in{i}", int(rng.integers(2, 12))) for i in range(int(rng.integers(1, 3))))
+    pops = []
+    for i in range(int(rng.integers(1, 4))):
+        kind = rng.integers(3)
+        extra = dict(refractory=int(rng.integers(1, 4))) if kind == 1 else (
+            dict(reset_interval=7, reset_offset=int(rng.integers(7))) if kind == 2 else {})
+        pops.append(LIF(f"p{i}", int(rng.integers(2, 30)), du=float(rng.choice([0.0, 0.3, 1.0])),
+                        dv=float(rng.choice([0.0, 0.1, 1.0])), vth=float(rng.uniform(0.3, 1.5)),
+                        bias=rng.uniform(-0.02, 0.05, 1)[0], **extra))
+    sizes = {p.name: p.size for p in inputs + tuple(pops)}
+    projs = []
+    for k in range(int(rng.integers(2, 7))):
+        pre, post = str(rng.choice(list(sizes))), str(rng.choice([p.name for p in pops]))
+        shape = (sizes[pre], sizes[post])
+        kind = str(rng.choice(["explicit", "all_to_all"] + (["one_to_one"] if shape[0] == shape[1] else [])))
+        mask = rng.random(shape) < rng.choice([0.1, SPARSE_DENSITY, 0.7]) if kind == "explicit" else None
+        stdp = STDP(0.05, 0.06, 0.005, 0.008, 0.1, 1.2) if rng.random() < 0.5 else None
+        sign = "excitatory" if stdp is not None or rng.random() < 0.7 else "inhibitory"
+        projs.append(Projection(f"x{k}", pre, post, kind, rng.uniform(0.1, 1.0, shape), delay=int(rng.integers(1, 5)),
+                                sign=sign, plasticity=stdp, mask=mask))
+    return Network(tuple(pops), inputs, tuple(projs)), rng
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(seed=st.integers(0, 2**31 - 1))
+def test_random_networks(seed):
+    net, rng = random_network(seed)
+    steps = 60
+    rate = rng.choice([0.05, 0.3])
+    learn = {i.name: rng.random((1, steps, i.size)) < rate for i in net.inputs}
+    test = {i.name: rng.random((3, steps, i.size)) < rate for i in net.inputs}
+    both(net, [dict(steps=steps, stimulus=learn, learning=True, record_weights=True),
+               dict(steps=steps, stimulus=learn, learning=True),
+               dict(steps=steps, stimulus=test, learning=False)])
+
+
+def test_weights_set_out_of_bounds_are_clipped_as_written():
+    net, _ = scenarios.stdp_pairs()
+    run = scenarios.stdp_pairs()[1][0]
+    w = np.full((3, 2), 0.9)  # above w_max = 0.5
+    fast = both(net, [run], before=lambda c: c.set_weights({"w": w}))
+    assert fast.weights["w"].max() <= 0.5
+
+
+def test_traversal_training_and_batched_test():
+    rng = np.random.default_rng(1)
+    net = traversal_network(5, 3, levels=6)
+    base = rng.random((3, 3, 5))
+    runs = []
+    for c in range(3):
+        stim, steps = tv.training_stimulus(net, add_noise(np.broadcast_to(base[c], (4, 3, 5)), 0.1, "feature", rng))
+        runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=tv.teacher_bias(net, c)))
+    stim, steps = tv.test_stimulus(net, add_noise(np.repeat(base, 3, axis=0), 0.1, "feature", rng))
+    runs.append(dict(steps=steps, stimulus=stim))
+    fast = both(net, runs)
+    result = fast.run(**runs[-1])
+    assert (result.decisions() >= 0).all()
