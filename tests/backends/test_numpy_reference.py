@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rankorder.backends.numpy import BACKEND
+from rankorder.backends.numpy import BACKEND, kernel
 from rankorder.backends.numpy.simulator import SPARSE_DENSITY
 from rankorder.experiments.common import add_noise
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput, traversal_network
@@ -33,14 +33,25 @@ def assert_identical(a, b):
         assert np.array_equal(a.weight_history[name], b.weight_history[name]), name
 
 
-def both(net, runs, before=None):
-    lit, fast = Literal(net), BACKEND.compile(net)
-    if before:
-        before(lit)
-        before(fast)
+ENGINES = ("c", "numpy")
+
+
+def both(net, runs, before=None, engine=None):
+    """Run ``runs`` on the literal loop and on each engine of the reference; all must agree bit for bit."""
+    lit = Literal(net)
+    fast = [BACKEND.compile(net) for _ in ENGINES]
+    for f, e in zip(fast, ENGINES):
+        f.engine = e
+    if kernel.load() is None:
+        fast = [f for f in fast if f.engine == "numpy"]
+    for c in [lit] + fast:
+        if before:
+            before(c)
     for r in runs:
-        assert_identical(lit.run(**r), fast.run(**r))
-    return fast
+        want = lit.run(**r)
+        for f in fast:
+            assert_identical(want, f.run(**r))
+    return fast[0]
 
 
 @pytest.mark.parametrize("scen", sorted(scenarios.ALL))
@@ -93,6 +104,19 @@ def test_weights_set_out_of_bounds_are_clipped_as_written():
     w = np.full((3, 2), 0.9)  # above w_max = 0.5
     fast = both(net, [run], before=lambda c: c.set_weights({"w": w}))
     assert fast.weights["w"].max() <= 0.5
+
+
+def test_compiled_kernel_is_built_here():
+    """This machine has a C compiler: the fast path must be the one measured and tested."""
+    assert kernel.load() is not None, kernel.error()
+    assert BACKEND.compile(scenarios.single_lif()[0]).engine == "c"
+
+
+def test_spike_buffer_grows():
+    net = Network((LIF("n", 50, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 50),),
+                  (Projection("p", "in", "n", "one_to_one", 1.0),))
+    stim = {"in": np.ones((3, 400, 50), dtype=bool)}  # 60k spikes: more than the first buffer holds
+    both(net, [dict(steps=400, stimulus=stim)])
 
 
 def test_traversal_training_and_batched_test():

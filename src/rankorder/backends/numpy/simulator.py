@@ -23,12 +23,14 @@ skips work whose result is known (docs/performance.md):
 
 from __future__ import annotations
 
+import ctypes
 from typing import Mapping
 
 import numpy as np
 
 from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
 from rankorder.errors import RankorderError
+from rankorder.backends.numpy import kernel
 from rankorder.model import Network, check_stimulus
 
 SPARSE_DENSITY = 0.25  # an explicit static projection at or below this density delivers through CSR rows
@@ -47,6 +49,7 @@ class _Proj:
         self.clean = True  # plastic weights are within [w_min, w_max] on the mask and 0 off it
         if self.stdp is not None:
             self.dx, self.dy = self.stdp.trace_decay(dt)
+        self.mask_u8 = np.ascontiguousarray(p.mask, dtype=np.uint8)
         self.sparse = (not self.diag and self.stdp is None and p.connector == "explicit"
                        and p.mask.sum() <= SPARSE_DENSITY * p.mask.size)
         if self.sparse:  # CSR by presynaptic neuron, columns ascending within a row
@@ -72,56 +75,69 @@ class _Proj:
             target = np.repeat(b * n_post, lengths) + self.indices[pos]
             return np.bincount(target, self.data[pos], minlength=trials * n_post).reshape(trials, n_post)
         if trials == 1:
-            rows = np.flatnonzero(s_pre[0])
+            rows = s_pre[0].nonzero()[0]
             if rows.size == 1:
                 return self.w[rows[0]]
             return self.w[rows].sum(axis=0)
         rows = np.flatnonzero(s_pre.any(axis=0))
         return s_pre[:, rows].astype(float) @ self.w[rows]
 
-    def learn(self, s_pre: np.ndarray, s_post: np.ndarray) -> None:
-        """One step of STDP; ``s_pre``/``s_post`` are one trial's bool spikes of this step."""
+    def learn(self, s_pre: np.ndarray, s_post: np.ndarray, pre_any: bool, post_any: bool) -> None:
+        """One step of STDP; ``s_pre``/``s_post`` are one trial's bool spikes of this step.
+
+        In place and restricted to the rows of pre spikes and columns of post
+        spikes, the same operations as ``x = x dx + s_pre``, ``y = y dy + s_post``,
+        ``W = clip(W + (A+ x (x) s_post - A- s_pre (x) y))``: with spikes in {0, 1},
+        ``x * 1 = x`` and ``A * 0 - ... = 0`` exactly.
+        """
         st = self.stdp
-        pre_any, post_any = s_pre.any(), s_post.any()
         if self.x_live or pre_any:
-            self.x = self.x * self.dx + s_pre
+            np.multiply(self.x, self.dx, out=self.x)
             self.x_live = True
         if self.y_live or post_any:
-            self.y = self.y * self.dy + s_post
+            np.multiply(self.y, self.dy, out=self.y)
             self.y_live = True
         if not (pre_any or post_any):
             return
-        sp, sq = s_pre.astype(float), s_post.astype(float)
+        rows = s_pre.nonzero()[0]
+        cols = s_post.nonzero()[0]
+        self.x[rows] += 1.0
+        self.y[cols] += 1.0
         w = self.w
         if not self.clean:  # weights set from outside: the first update clips and masks them all, as written
-            w += st.A_plus * np.outer(self.x, sq) - st.A_minus * np.outer(sp, self.y)
+            w += st.A_plus * np.outer(self.x, s_post.astype(float)) - st.A_minus * np.outer(s_pre.astype(float), self.y)
             np.clip(w, st.w_min, st.w_max, out=w)
             w *= self.mask
             self.clean = True
             return
-        rows, cols = np.flatnonzero(s_pre), np.flatnonzero(s_post)
-        new_cols = new_rows = None
-        if cols.size:
-            new_cols = w[:, cols] + (st.A_plus * np.outer(self.x, sq[cols]) - st.A_minus * np.outer(sp, self.y[cols]))
-            new_cols = np.minimum(np.maximum(new_cols, st.w_min), st.w_max)
+        old_rows = w[rows] if rows.size else None  # before any change of this step
+        if cols.size:  # post spikes: W[i, j] += A+ x_i (rows of pre spikes are redone below)
+            new_cols = w[:, cols]
+            new_cols += (st.A_plus * self.x)[:, None]
+            np.maximum(new_cols, st.w_min, out=new_cols)
+            np.minimum(new_cols, st.w_max, out=new_cols)
             if not self.full:
                 new_cols *= self.mask[:, cols]
-        if rows.size:
-            new_rows = w[rows] + (st.A_plus * np.outer(self.x[rows], sq) - st.A_minus * np.outer(sp[rows], self.y))
-            new_rows = np.minimum(np.maximum(new_rows, st.w_min), st.w_max)
+            w[:, cols] = new_cols
+        if old_rows is not None:  # pre spikes: W[i, j] += A+ x_i s_post_j - A- y_j
+            new_rows = old_rows
+            dw = (st.A_plus * self.x[rows])[:, None] * s_post
+            dw -= st.A_minus * self.y
+            new_rows += dw
+            np.maximum(new_rows, st.w_min, out=new_rows)
+            np.minimum(new_rows, st.w_max, out=new_rows)
             if not self.full:
                 new_rows *= self.mask[rows]
-        # both computed from the weights before this step; they agree where a row meets a column
-        if new_cols is not None:
-            w[:, cols] = new_cols
-        if new_rows is not None:
             w[rows] = new_rows
 
 
 class CompiledNumpy:
+    """``engine``: "c" runs the compiled step loop (kernel.py), "numpy" the NumPy loop; both give the same bits."""
+
     def __init__(self, network: Network):
         self.network = network
         self._projs = [_Proj(p, network.dt) for p in network.projections]
+        self.engine = "c" if kernel.load() is not None else "numpy"
 
     @property
     def weights(self) -> dict[str, np.ndarray]:
@@ -151,6 +167,8 @@ class CompiledNumpy:
         if any(learn.values()) and trials != 1:
             raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
         biases = run_biases(net, bias, trials)
+        if self.engine == "c":
+            return self._run_c(steps, rasters, trials, learn, biases, record_weights)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
         # per population: the ring of inputs in flight, one slot per delay into it (+1)
@@ -192,18 +210,24 @@ class CompiledNumpy:
                 if reset:
                     u[i].fill(0.0)
                     v[i].fill(0.0)
-                if has_in:
-                    a_in = ring[i][slot]
-                    un = u[i] * keep_u[i] + a_in
-                    a_in.fill(0.0)
-                    pending[i][slot] = False
-                else:
+                if has_in or reset:  # the state changes: update in place
+                    un, vn = u[i], v[i]
+                    un *= keep_u[i]
+                    if has_in:
+                        a_in = ring[i][slot]
+                        un += a_in
+                        a_in.fill(0.0)
+                        pending[i][slot] = False
+                else:  # keep the old state to see whether it moved
                     un = u[i] * keep_u[i]
+                    vn = v[i].copy()
                 if p.refractory:
                     free = ref_end[i] < k
-                    vn = np.where(free, v[i] * keep_v[i] + un + bias_of[i], v[i])
+                    vn = np.where(free, vn * keep_v[i] + un + bias_of[i], vn)
                 else:
-                    vn = v[i] * keep_v[i] + un + bias_of[i]
+                    vn *= keep_v[i]
+                    vn += un
+                    vn += bias_of[i]
                 s = vn > p.vth
                 any_s = bool(s.any())
                 if any_s:
@@ -227,7 +251,9 @@ class CompiledNumpy:
                     ring[post][slot] += p.deliver(spikes_now[pre])
                     pending[post][slot] = True
             for p in plastic:
-                p.learn(spikes_now[p.spec.pre][0], spikes_now[p.spec.post][0])
+                pre, post = p.spec.pre, p.spec.post
+                if p.x_live or p.y_live or fired[pre] or fired[post]:
+                    p.learn(spikes_now[pre][0], spikes_now[post][0], fired[pre], fired[post])
             if history is not None:
                 for p in self._projs:
                     if p.stdp is not None:
@@ -235,6 +261,96 @@ class CompiledNumpy:
         spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
         for i, p in enumerate(pops):
             spikes[p.name] = _spike_array(recorded[i], trials)
+        return Result(net, steps, trials, spikes, self.weights, history, backend="numpy", settings={})
+
+
+    def _run_c(self, steps, rasters, trials, learn, biases, record_weights) -> Result:
+        net, lib = self.network, kernel.load()
+        I64, P = ctypes.c_int64, ctypes.c_void_p
+        pops, inputs = net.populations, net.inputs
+        n_in = len(inputs)
+        src = {inp.name: s for s, inp in enumerate(inputs)} | {p.name: n_in + i for i, p in enumerate(pops)}
+        pidx = {p.name: i for i, p in enumerate(pops)}
+        depth = [1 + max((q.spec.delay for q in self._projs if q.spec.post == p.name), default=0) for p in pops]
+        size = kernel.i64([p.size for p in pops])
+        keep = [kernel.f64([1.0 - getattr(p, f) for p in pops]) for f in ("du", "dv")]
+        bias = [kernel.f64(np.broadcast_to(biases[p.name], (trials, p.size))) for p in pops]
+        u = [np.zeros(trials * p.size) for p in pops]
+        v = [np.zeros(trials * p.size) for p in pops]
+        ref_end = [np.full(trials * p.size, -1, dtype=np.int64) for p in pops]
+        ring = [np.zeros(d * trials * p.size) for d, p in zip(depth, pops)]
+        pending = [np.zeros(d, dtype=np.uint8) for d in depth]
+        stable = np.zeros(len(pops), dtype=np.uint8)
+        raster = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
+        spk = [np.zeros(trials * i.size, dtype=np.uint8) for i in inputs] + [np.zeros(trials * p.size, dtype=np.uint8)
+                                                                             for p in pops]
+        fired = np.zeros(n_in + len(pops), dtype=np.uint8)
+        projs = self._projs
+        on = [p.stdp is not None and learn[p.spec.name] for p in projs]
+        kind = kernel.i64([0 if p.diag else 2 if p.sparse else 1 for p in projs])
+        tmp = np.zeros(max([p.w.shape[1] * trials for p in projs], default=1))
+        stdp = [p.stdp for p in projs]
+        par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in stdp])
+               for f in ("A_plus", "A_minus", "w_min", "w_max")}
+        dx = kernel.f64([p.dx if p.stdp is not None else 0.0 for p in projs])
+        dy = kernel.f64([p.dy if p.stdp is not None else 0.0 for p in projs])
+        xs = [np.zeros(p.w.shape[0]) if o else None for p, o in zip(projs, on)]
+        ys = [np.zeros(p.w.shape[1]) if o else None for p, o in zip(projs, on)]
+        live = [np.zeros(len(projs), dtype=np.uint8) for _ in range(2)]
+        clean = kernel.u8([p.clean for p in projs])
+        n_out = np.zeros(1, dtype=np.int64)
+        total = trials * int(size.sum())
+        out = np.empty((max(4 * total, 1 << 14), 4), dtype=np.int64)
+        keepalive = [kernel.ptrs(a) for a in (bias, u, v, ref_end, ring, pending, raster, spk, [p.w for p in projs],
+                                               [p.indptr if p.sparse else None for p in projs],
+                                               [p.indices if p.sparse else None for p in projs],
+                                               [p.data if p.sparse else None for p in projs],
+                                               [p.mask_u8 for p in projs], xs, ys)]
+        (pb, pu, pv, pre_end, pring, ppend, prast, pspk, pw, pptr, pind, pdat, pmask, px, py) = [
+            P(a.ctypes.data) for a in keepalive]
+        depth_arr = kernel.i64(depth)
+        fixed = [I64(trials), I64(steps), I64(len(pops)), P(size.ctypes.data), P(depth_arr.ctypes.data)]
+        meta = [kernel.i64([getattr(p, f) for p in pops]) for f in ("refractory", "reset_interval", "reset_offset")]
+        vth = kernel.f64([p.vth for p in pops])
+        in_size = kernel.i64([i.size for i in inputs] or [0])
+        pre = kernel.i64([src[p.spec.pre] for p in projs] or [0])
+        post = kernel.i64([pidx[p.spec.post] for p in projs] or [0])
+        delay = kernel.i64([p.spec.delay for p in projs] or [0])
+        learn_u8 = kernel.u8(on or [0])
+        full = kernel.u8([p.full for p in projs] or [0])
+        history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in projs
+                   if p.stdp is not None} if record_weights else None
+        k = 0
+        while k < steps:
+            k_end = k + 1 if record_weights else steps
+            args = [I64(k), I64(k_end)] + fixed + [P(a.ctypes.data) for a in meta] + [
+                P(keep[0].ctypes.data), P(keep[1].ctypes.data), P(vth.ctypes.data), pb, pu, pv, pre_end, pring,
+                ppend, P(stable.ctypes.data), I64(n_in), P(in_size.ctypes.data), prast, pspk, P(fired.ctypes.data),
+                I64(len(projs)), P(pre.ctypes.data), P(post.ctypes.data), P(delay.ctypes.data), P(kind.ctypes.data),
+                pw, pptr, pind, pdat, P(tmp.ctypes.data), P(learn_u8.ctypes.data)] + [
+                P(par[f].ctypes.data) for f in ("A_plus", "A_minus")] + [
+                P(dx.ctypes.data), P(dy.ctypes.data), P(par["w_min"].ctypes.data), P(par["w_max"].ctypes.data),
+                P(full.ctypes.data), pmask, px, py, P(live[0].ctypes.data), P(live[1].ctypes.data),
+                P(clean.ctypes.data), P(out.ctypes.data), P(n_out.ctypes.data), I64(len(out))]
+            done = lib.ro_run(*args)
+            if done < 0:
+                raise MemoryError("the reference's compiled loop could not allocate its work buffer")
+            if done < k_end:  # the spike buffer is full: grow it and go on from the step it stopped at
+                out = np.concatenate([out, np.empty_like(out)])
+            k = done
+            if history is not None and done == k_end:
+                for p in projs:
+                    if p.stdp is not None:
+                        history[p.spec.name][k - 1] = p.w
+        for p, c in zip(projs, clean):
+            p.clean = bool(c)
+        rec = out[: int(n_out[0])]
+        order = np.argsort(rec[:, 0] * trials + rec[:, 1], kind="stable")
+        rec = rec[order]
+        bounds = np.searchsorted(rec[:, 0], np.arange(len(pops) + 1))
+        spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
+        for i, p in enumerate(pops):
+            spikes[p.name] = np.ascontiguousarray(rec[bounds[i]:bounds[i + 1], 1:])
         return Result(net, steps, trials, spikes, self.weights, history, backend="numpy", settings={})
 
 

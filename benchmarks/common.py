@@ -1,0 +1,153 @@
+"""Shared by the benchmark scripts: the machine, peak memory, counting synaptic events, writing results.
+
+Every measurement runs in a fresh Python process (``child``), so that its
+peak memory (``ru_maxrss``) is its own and one backend's caches cannot help
+another. Results go to benchmarks/results/ as JSON, written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+RESULTS = HERE / "results"
+CACHE = ROOT / ".cache" / "benchmarks"
+sys.path.insert(0, str(ROOT / "src"))
+
+from rankorder import io  # noqa: E402
+
+
+def machine() -> dict:
+    """What ran the benchmark: CPU, cores, memory, Python and library versions."""
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal"):
+                mem = round(int(line.split()[1]) / 2**20, 1)
+    except OSError:
+        pass
+    versions = {}
+    for mod in ("numpy", "scipy", "brian2", "lava", "pyNN", "nest"):
+        try:
+            out = subprocess.run([sys.executable, "-c", f"import {mod}, sys; sys.stdout.write({mod}.__version__)"],
+                                 capture_output=True, text=True, timeout=120, env=child_env())
+            versions[mod] = out.stdout.strip().splitlines()[-1] if out.returncode == 0 and out.stdout.strip() else None
+        except (subprocess.TimeoutExpired, IndexError):
+            versions[mod] = None
+    return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": mem, "platform": platform.platform(),
+            "python": platform.python_version(), "versions": versions,
+            "load_average_at_start": list(os.getloadavg()), "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                                                     time.gmtime())}
+
+
+def child_env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), str(ROOT)] + env.get("PYTHONPATH", "").split(os.pathsep))
+    env.setdefault("MPLCONFIGDIR", str(ROOT / ".cache" / "matplotlib"))
+    env["HOME"] = str(CACHE / "home")  # simulators that write configs or caches under HOME write them here
+    (CACHE / "home").mkdir(parents=True, exist_ok=True)
+    return env
+
+
+def child(script: str, *args: str, timeout: float = 3600) -> dict:
+    """Run ``python benchmarks/<script> --child args...``; it prints one JSON object as its last line."""
+    cmd = [sys.executable, str(HERE / script), "--child", *args]
+    t = time.perf_counter()
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=child_env(), cwd=ROOT)
+    except subprocess.TimeoutExpired:
+        return {"ok": False, "error": f"timed out after {timeout:.0f} s", "args": list(args)}
+    wall = time.perf_counter() - t
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    if out.returncode != 0 or not lines:
+        tail = (out.stderr or out.stdout).strip().splitlines()[-3:]
+        return {"ok": False, "error": " | ".join(tail) or f"exit {out.returncode}", "args": list(args)}
+    r = json.loads(lines[-1])
+    r.setdefault("ok", True)
+    r["process_wall_s"] = wall
+    return r
+
+
+def emit(result: dict) -> None:
+    """A child's last line: its result, with its own peak memory and that of its children (a compiled binary)."""
+    result["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    result["peak_rss_children_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    sys.stdout.write("\n" + json.dumps(result, default=io._json_default) + "\n")
+    sys.stdout.flush()
+
+
+def synaptic_events(network, result) -> int:
+    """Spikes sent times the synapses each one crosses, over every projection (all trials)."""
+    total = 0
+    for p in network.projections:
+        s = result.spikes[p.pre]
+        if len(s):
+            out_degree = p.mask.sum(axis=1)
+            total += int(out_degree[s[:, 2]].sum())
+    return total
+
+
+def timed(fn, *args, **kwargs):
+    """(result, wall seconds, CPU seconds of this process)."""
+    w, c = time.perf_counter(), time.process_time()
+    r = fn(*args, **kwargs)
+    return r, time.perf_counter() - w, time.process_time() - c
+
+
+def write(name: str, data: dict) -> Path:
+    return io.write_json(RESULTS / f"{name}.json", data)
+
+
+def pyplot():
+    os.environ.setdefault("MPLCONFIGDIR", str(ROOT / ".cache" / "matplotlib"))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, name: str) -> Path:
+    path = RESULTS / f"{name}.png"
+    io.atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=120, bbox_inches="tight"))
+    return path
+
+
+def backend_names() -> list[str]:
+    from rankorder import backends
+
+    return list(backends.names())
+
+
+def available(name: str) -> str | None:
+    """None if backend ``name`` can be used here, else why not."""
+    from rankorder import backends
+
+    try:
+        backends.get(name)
+    except Exception as e:  # BackendUnavailable or an import failure: reported, not fatal
+        return str(e)
+    return None
+
+
+def rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(seed)

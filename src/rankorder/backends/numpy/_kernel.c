@@ -1,0 +1,178 @@
+/* The reference's step loop in C: the same double operations, in the same order, as
+ * simulator.py's NumPy loop (docs/semantics.md). Built with -ffp-contract=off (no fused
+ * multiply-add) and without -ffast-math, so every product and sum is rounded as in NumPy.
+ *
+ * Called once per run (or once per step when weights are recorded); returns the first
+ * step it did not do (== k_end when done, less when the spike buffer would overflow).
+ */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef int64_t i64;
+typedef uint8_t u8;
+
+static inline double clip(double w, double lo, double hi) {
+    w = w < lo ? lo : w; /* np.maximum(w, lo) */
+    return w > hi ? hi : w; /* np.minimum(w, hi) */
+}
+
+i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
+           /* populations */
+           i64 n_pops, const i64 *size, const i64 *depth, const i64 *refractory, const i64 *reset_interval,
+           const i64 *reset_offset, const double *keep_u, const double *keep_v, const double *vth,
+           double **bias, double **u, double **v, i64 **ref_end, double **ring, u8 **pending, u8 *stable,
+           /* sources: inputs first (raster per input), then populations; current spikes per source */
+           i64 n_inputs, const i64 *in_size, u8 **raster, u8 **spk, u8 *fired,
+           /* projections */
+           i64 n_proj, const i64 *pre, const i64 *post, const i64 *delay, const i64 *kind, double **W,
+           i64 **indptr, i64 **indices, double **data, double *tmp,
+           /* plasticity: per projection (ignored unless learn[p]) */
+           const u8 *learn, const double *A_plus, const double *A_minus, const double *dx, const double *dy,
+           const double *w_min, const double *w_max, const u8 *full, u8 **mask, double **x, double **y,
+           u8 *x_live, u8 *y_live, u8 *clean,
+           /* spikes out: (pop, trial, step, neuron) */
+           i64 *out, i64 *n_out, i64 cap)
+{
+    i64 total_neurons = 0, max_size = 1;
+    for (i64 p = 0; p < n_pops; p++) {
+        total_neurons += size[p] * trials;
+        if (size[p] > max_size) max_size = size[p];
+    }
+    i64 *cols = malloc((size_t)max_size * sizeof(i64)); /* the post neurons that spiked, ascending */
+    if (!cols) return -1;
+    for (i64 k = k_start; k < k_end; k++) {
+        if (cap - *n_out < total_neurons) { free(cols); return k; }
+        /* 1. inputs */
+        for (i64 s = 0; s < n_inputs; s++) {
+            i64 n = in_size[s];
+            u8 any = 0;
+            for (i64 b = 0; b < trials; b++) {
+                const u8 *src = raster[s] + (b * steps + k) * n;
+                memcpy(spk[s] + b * n, src, (size_t)n);
+                for (i64 i = 0; i < n && !any; i++) any |= src[i];
+            }
+            fired[s] = any;
+        }
+        /* 2. populations */
+        for (i64 p = 0; p < n_pops; p++) {
+            i64 n = size[p] * trials, src = n_inputs + p;
+            i64 slot = k % depth[p];
+            u8 has_in = pending[p][slot];
+            u8 reset = reset_interval[p] && k % reset_interval[p] == reset_offset[p];
+            u8 *sp = spk[src];
+            if (fired[src]) memset(sp, 0, (size_t)n);
+            fired[src] = 0;
+            if (stable[p] && !has_in && !reset) continue;
+            double *uu = u[p], *vv = v[p], *bb = bias[p], *a = ring[p] + slot * n;
+            i64 *re = ref_end[p];
+            double ku = keep_u[p], kv = keep_v[p], th = vth[p];
+            i64 refr = refractory[p];
+            if (reset) { memset(uu, 0, (size_t)n * sizeof(double)); memset(vv, 0, (size_t)n * sizeof(double)); }
+            u8 any = 0, moved = 0;
+            i64 busy = 0; /* a neuron refractory now or later */
+            for (i64 i = 0; i < n; i++) {
+                double un = has_in ? uu[i] * ku + a[i] : uu[i] * ku;
+                double vn;
+                if (refr && !(re[i] < k)) vn = vv[i];
+                else { vn = vv[i] * kv + un; vn = vn + bb[i]; }
+                if (vn > th) {
+                    vn = 0.0;
+                    sp[i] = 1;
+                    any = 1;
+                    if (refr) re[i] = k + refr;
+                    i64 *o = out + 4 * (*n_out);
+                    o[0] = p; o[1] = i / size[p]; o[2] = k; o[3] = i % size[p];
+                    (*n_out)++;
+                }
+                if (refr && re[i] >= k) busy = 1;
+                if (un != uu[i] || vn != vv[i]) moved = 1;
+                uu[i] = un;
+                vv[i] = vn;
+            }
+            if (has_in) { memset(a, 0, (size_t)n * sizeof(double)); pending[p][slot] = 0; }
+            stable[p] = !(any || has_in || reset || busy || moved);
+            fired[src] = any;
+        }
+        /* 3. projections: the sum over spiking rows (in row order), then into the ring */
+        for (i64 q = 0; q < n_proj; q++) {
+            i64 s = pre[q];
+            if (!fired[s]) continue;
+            i64 tp = post[q], n_post = size[tp];
+            i64 n_pre = s < n_inputs ? in_size[s] : size[s - n_inputs];
+            i64 slot = (k + delay[q]) % depth[tp];
+            double *r = ring[tp] + slot * n_post * trials;
+            const u8 *sp = spk[s];
+            pending[tp][slot] = 1;
+            if (kind[q] == 0) { /* one_to_one */
+                const double *w = W[q];
+                for (i64 b = 0; b < trials; b++)
+                    for (i64 i = 0; i < n_pre; i++)
+                        if (sp[b * n_pre + i]) r[b * n_post + i] += w[i * n_post + i];
+                continue;
+            }
+            memset(tmp, 0, (size_t)(n_post * trials) * sizeof(double));
+            for (i64 b = 0; b < trials; b++) {
+                double *c = tmp + b * n_post;
+                for (i64 i = 0; i < n_pre; i++) {
+                    if (!sp[b * n_pre + i]) continue;
+                    if (kind[q] == 1) {
+                        const double *w = W[q] + i * n_post;
+                        for (i64 j = 0; j < n_post; j++) c[j] += w[j];
+                    } else {
+                        for (i64 e = indptr[q][i]; e < indptr[q][i + 1]; e++) c[indices[q][e]] += data[q][e];
+                    }
+                }
+            }
+            for (i64 j = 0; j < n_post * trials; j++) r[j] += tmp[j];
+        }
+        /* 4. STDP (one trial) */
+        for (i64 q = 0; q < n_proj; q++) {
+            if (!learn[q]) continue;
+            i64 s = pre[q], tp = post[q], t_src = n_inputs + tp;
+            i64 n_pre = s < n_inputs ? in_size[s] : size[s - n_inputs], n_post = size[tp];
+            u8 pa = fired[s], qa = fired[t_src];
+            const u8 *sp = spk[s], *sq = spk[t_src];
+            double *xx = x[q], *yy = y[q], *w = W[q];
+            if (x_live[q] || pa) { for (i64 i = 0; i < n_pre; i++) xx[i] *= dx[q]; x_live[q] = 1; }
+            if (y_live[q] || qa) { for (i64 j = 0; j < n_post; j++) yy[j] *= dy[q]; y_live[q] = 1; }
+            if (!(pa || qa)) continue;
+            for (i64 i = 0; i < n_pre; i++) if (sp[i]) xx[i] += 1.0;
+            i64 n_cols = 0;
+            for (i64 j = 0; j < n_post; j++) if (sq[j]) { yy[j] += 1.0; cols[n_cols++] = j; }
+            double ap = A_plus[q], am = A_minus[q], lo = w_min[q], hi = w_max[q];
+            const u8 *m = mask[q];
+            if (!clean[q]) { /* as written: every synapse, then the mask */
+                for (i64 i = 0; i < n_pre; i++)
+                    for (i64 j = 0; j < n_post; j++) {
+                        double d = ap * (xx[i] * (double)sq[j]) - am * ((double)sp[i] * yy[j]);
+                        double nw = clip(w[i * n_post + j] + d, lo, hi);
+                        w[i * n_post + j] = nw * (double)m[i * n_post + j];
+                    }
+                clean[q] = 1;
+                continue;
+            }
+            for (i64 i = 0; i < n_pre; i++) {
+                double *wr = w + i * n_post;
+                const u8 *mr = m + i * n_post;
+                if (sp[i]) { /* a pre spike: the whole row */
+                    double axp = ap * xx[i];
+                    for (i64 j = 0; j < n_post; j++) {
+                        double d = (sq[j] ? axp : 0.0) - am * yy[j];
+                        double nw = clip(wr[j] + d, lo, hi);
+                        wr[j] = full[q] ? nw : nw * (double)mr[j];
+                    }
+                } else if (n_cols) { /* the columns of post spikes */
+                    double axp = ap * xx[i];
+                    for (i64 c = 0; c < n_cols; c++) {
+                        i64 j = cols[c];
+                        double nw = clip(wr[j] + axp, lo, hi);
+                        wr[j] = full[q] ? nw : nw * (double)mr[j];
+                    }
+                }
+            }
+        }
+    }
+    free(cols);
+    return k_end;
+}

@@ -1,0 +1,101 @@
+"""The compiled step loop (``_kernel.c``): built once per machine with the system C compiler, loaded by ctypes.
+
+It performs the NumPy loop's double operations in the same order, compiled
+without fused multiply-add (``-ffp-contract=off``) or fast math, so results are
+bit for bit those of the NumPy loop (tests/backends check both against the
+literal loop). Without a C compiler the reference runs its NumPy loop.
+
+The shared library is cached under ``$RANKORDER_CACHE_DIR`` (default: a
+per-user directory in the system temp dir), keyed by a hash of the source and
+the compile command. ``RANKORDER_NUMPY_ENGINE=numpy`` disables the kernel.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sysconfig
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name("_kernel.c")
+FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fno-strict-aliasing"]
+_lib = None
+_error: str | None = None
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("RANKORDER_CACHE_DIR")
+    if base:
+        return Path(base) / "numpy-kernel"
+    return Path(tempfile.gettempdir()) / f"rankorder-{os.getuid() if hasattr(os, 'getuid') else 'user'}" / "numpy-kernel"
+
+
+def _compiler() -> str | None:
+    cc = os.environ.get("CC") or (sysconfig.get_config_var("CC") or "").split(" ")[0] or "cc"
+    for c in (cc, "cc", "gcc", "clang"):
+        if c and shutil.which(c):
+            return shutil.which(c)
+    return None
+
+
+def load():
+    """The loaded kernel, or None (then ``error()`` says why)."""
+    global _lib, _error
+    if _lib is not None or _error is not None:
+        return _lib
+    if os.environ.get("RANKORDER_NUMPY_ENGINE", "").lower() == "numpy":
+        _error = "disabled by RANKORDER_NUMPY_ENGINE=numpy"
+        return None
+    cc = _compiler()
+    if cc is None:
+        _error = "no C compiler found (set CC)"
+        return None
+    src = SOURCE.read_bytes()
+    key = hashlib.sha256(src + " ".join([cc] + FLAGS).encode()).hexdigest()[:16]
+    d = cache_dir()
+    so = d / f"kernel-{key}.so"
+    try:
+        if not so.exists():
+            d.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(suffix=".so", dir=d)
+            os.close(fd)
+            out = subprocess.run([cc, *FLAGS, str(SOURCE), "-o", tmp], capture_output=True, text=True)
+            if out.returncode != 0:
+                os.unlink(tmp)
+                _error = f"C compile failed: {out.stderr.strip()[:300]}"
+                return None
+            os.replace(tmp, so)  # atomic: a concurrent build never loads half a library
+        lib = ctypes.CDLL(str(so))
+    except OSError as e:
+        _error = f"cannot build or load the kernel: {e}"
+        return None
+    lib.ro_run.restype = ctypes.c_int64
+    _lib = lib
+    return lib
+
+
+def error() -> str | None:
+    return _error
+
+
+def ptrs(arrays) -> np.ndarray:
+    """An array of the data pointers of ``arrays`` (None -> NULL), to pass as ``T **``."""
+    return np.array([0 if a is None else a.ctypes.data for a in arrays], dtype=np.uintp)
+
+
+def i64(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.int64)
+
+
+def f64(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.float64)
+
+
+def u8(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.uint8)
