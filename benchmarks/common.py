@@ -44,16 +44,23 @@ def machine() -> dict:
                 mem = round(int(line.split()[1]) / 2**20, 1)
     except OSError:
         pass
+    from importlib import metadata
+
     versions = {}
-    for mod in ("numpy", "scipy", "brian2", "lava", "pyNN", "nest"):
+    for dist in ("numpy", "scipy", "Brian2", "lava-nc", "PyNN", "nest-simulator", "sPyNNaker"):
         try:
-            out = subprocess.run([sys.executable, "-c", f"import {mod}, sys; sys.stdout.write({mod}.__version__)"],
-                                 capture_output=True, text=True, timeout=120, env=child_env())
-            versions[mod] = out.stdout.strip().splitlines()[-1] if out.returncode == 0 and out.stdout.strip() else None
-        except (subprocess.TimeoutExpired, IndexError):
-            versions[mod] = None
+            versions[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            versions[dist] = None
+    try:
+        from rankorder.backends.numpy import kernel
+
+        reference_engine = "c" if kernel.load() is not None else f"numpy ({kernel.error()})"
+    except Exception as e:  # reported, not fatal
+        reference_engine = f"unknown: {e}"
     return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": mem, "platform": platform.platform(),
             "python": platform.python_version(), "versions": versions,
+            "reference_engine": reference_engine,
             "load_average_at_start": list(os.getloadavg()), "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
                                                                                      time.gmtime())}
 
@@ -86,9 +93,27 @@ def child(script: str, *args: str, timeout: float = 3600) -> dict:
     return r
 
 
+_BASELINE: list[float] = []
+
+
+def current_rss_mib() -> float:
+    try:
+        return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError):
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def mark_baseline() -> None:
+    """Call after the imports: ``emit`` then also reports the peak above this resident size."""
+    _BASELINE[:] = [current_rss_mib()]
+
+
 def emit(result: dict) -> None:
     """A child's last line: its result, with its own peak memory and that of its children (a compiled binary)."""
     result["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if _BASELINE:
+        result["baseline_rss_mib"] = _BASELINE[0]
+        result["peak_above_baseline_mib"] = result["peak_rss_mib"] - _BASELINE[0]
     result["peak_rss_children_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     sys.stdout.write("\n" + json.dumps(result, default=io._json_default) + "\n")
     sys.stdout.flush()

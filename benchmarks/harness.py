@@ -1,0 +1,67 @@
+"""Which backends the benchmarks run, with which compile settings, and a counting wrapper.
+
+Backends are whatever ``rankorder.backends.names()`` lists when the benchmark
+runs; ``SETTINGS`` names the compile settings to use where a backend has a
+faster configuration than its default (tried first; the default if refused).
+"""
+
+from __future__ import annotations
+
+import time
+
+import common  # noqa: F401  (puts src/ on the path)
+
+#: backend name -> compile settings tried first (the backend's defaults if it refuses them)
+SETTINGS = {
+    "brian2": {"target": "cpp_standalone"},
+    "pynn": {"simulator": "nest"},
+}
+
+
+def compile_network(name: str, network):
+    """(compiled, settings used, compile seconds)."""
+    from rankorder import backends
+    from rankorder.errors import RankorderError
+
+    backend = backends.get(name)
+    settings = dict(SETTINGS.get(name, {}))
+    t = time.perf_counter()
+    try:
+        compiled = backend.compile(network, **settings)
+    except (RankorderError, TypeError):
+        settings = {}
+        t = time.perf_counter()
+        compiled = backend.compile(network)
+    return compiled, settings, time.perf_counter() - t
+
+
+class Counting:
+    """Wraps a compiled network: times every run and counts its steps, trial-steps and synaptic events."""
+
+    def __init__(self, compiled):
+        self.inner = compiled
+        self.network = compiled.network
+        self.runs = []
+
+    def run(self, steps, stimulus=None, learning=False, bias=None, record_weights=False):
+        w, c = time.perf_counter(), time.process_time()
+        r = self.inner.run(steps, stimulus, learning=learning, bias=bias, record_weights=record_weights)
+        wall, cpu = time.perf_counter() - w, time.process_time() - c
+        self.runs.append({"steps": steps, "trials": r.trials, "learning": bool(learning), "wall_s": wall,
+                          "cpu_s": cpu, "synaptic_events": common.synaptic_events(self.network, r),
+                          "spikes": int(sum(len(s) for s in r.spikes.values()))})
+        return r
+
+    @property
+    def weights(self):
+        return self.inner.weights
+
+    def set_weights(self, weights):
+        self.inner.set_weights(weights)
+
+    def totals(self, learning: bool | None = None) -> dict:
+        runs = [r for r in self.runs if learning is None or r["learning"] == learning]
+        t = {k: sum(r[k] for r in runs) for k in ("steps", "wall_s", "cpu_s", "synaptic_events", "spikes")}
+        t["trial_steps"] = sum(r["steps"] * r["trials"] for r in runs)
+        t["runs"] = len(runs)
+        return t
