@@ -20,7 +20,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-RESULTS = HERE / "results"
+RESULTS = Path(os.environ.get("RANKORDER_BENCH_RESULTS", HERE / "results"))  # tests point it elsewhere
 CACHE = ROOT / ".cache" / "benchmarks"
 sys.path.insert(0, str(ROOT / "src"))
 

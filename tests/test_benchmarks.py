@@ -1,0 +1,55 @@
+"""The benchmark scripts run and record what they claim (no timing is asserted: speed lives in benchmarks/)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def bench(tmp_path, script, *args, timeout=600):
+    env = dict(os.environ, RANKORDER_BENCH_RESULTS=str(tmp_path), MPLCONFIGDIR=str(tmp_path / "mpl"))
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args], capture_output=True, text=True,
+                         env=env, cwd=ROOT, timeout=timeout)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out
+
+
+def test_scale_counts_the_networks_own_synapses(tmp_path):
+    bench(tmp_path, "scale.py", "--backends", "numpy", "--features", "3", "4", "--classes", "2", "--train", "1",
+          "--test", "1")
+    data = json.loads((tmp_path / "scale.json").read_text())
+    rows = data["points"]["numpy"]
+    assert [(r["n_features"], r["n_classes"]) for r in rows] == [(3, 2), (4, 2)]
+    for r in rows:
+        assert r["ok"], r
+        assert r["plastic_synapses"] == r["plastic_synapses_predicted"] == 2 * r["n_features"] ** 2 * 32
+        assert r["train"]["runs"] == 2 and r["test"]["runs"] == 1
+        assert r["train"]["synaptic_events"] > 0 and r["peak_rss_mib"] > 0
+    assert data["fits"]["numpy"]["plastic_synapses_match_prediction"] is True
+    assert (tmp_path / "scale.png").stat().st_size > 0
+
+
+def test_stdp_reference_child_counts_events(tmp_path):
+    out = bench(tmp_path, "stdp.py", "--child", "--variant", "reference", "--repeats", "1")
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["steps"] == 1000
+    assert r["synaptic_events"] == r["pre_spikes"] * 1000  # all-to-all onto 1000 neurons
+    assert 1000 < r["pre_spikes"] < 3000  # 100 inputs at 20 Hz for 1 s
+    assert r["post_spikes"] > 0
+
+
+@pytest.mark.slow
+def test_stdp_brian2_models_give_the_reference_spikes(tmp_path):
+    pytest.importorskip("brian2")
+    bench(tmp_path, "stdp.py", "--repeats", "1", timeout=1200)
+    data = json.loads((tmp_path / "stdp.json").read_text())
+    for v in ("brian2_cpp_standalone", "brian2_numpy"):
+        got = data["variants"][v]
+        assert got["ok"], got
+        assert got["same_input_spikes"] and got["same_output_spikes"], v
+        assert got["max_weight_difference"] < 1e-12
