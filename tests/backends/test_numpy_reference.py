@@ -95,7 +95,9 @@ def test_random_networks(seed):
     test = {i.name: rng.random((3, steps, i.size)) < rate for i in net.inputs}
     both(net, [dict(steps=steps, stimulus=learn, learning=True, record_weights=True),
                dict(steps=steps, stimulus=learn, learning=True),
-               dict(steps=steps, stimulus=test, learning=False)])
+               dict(steps=steps, stimulus=test, learning=False),
+               dict(steps=steps, stimulus=test, learning=False,  # a bias per trial
+                    bias={net.populations[0].name: rng.uniform(-0.02, 0.08, (3, net.populations[0].size))})])
 
 
 def test_weights_set_out_of_bounds_are_clipped_as_written():
@@ -132,3 +134,13 @@ def test_traversal_training_and_batched_test():
     fast = both(net, runs)
     result = fast.run(**runs[-1])
     assert (result.decisions() >= 0).all()
+
+
+def test_reset_step_with_input_is_not_mistaken_for_rest():
+    """du = 0 keeps an input that lands on a reset step; the next reset must still clear it."""
+    net = Network((LIF("z", 1, du=0.0, dv=1.0, vth=1.0, reset_interval=10, reset_offset=0),), (SpikeInput("in", 1),),
+                  (Projection("p", "in", "z", "all_to_all", 0.6),))
+    stim = np.zeros((1, 40, 1), dtype=bool)
+    stim[0, [9, 24], 0] = True  # arrive at 10 (a reset step) and 25
+    both(net, [dict(steps=40, stimulus={"in": stim})])
+    assert len(BACKEND.compile(net).run(40, {"in": stim}).spikes["z"]) == 0

@@ -21,7 +21,8 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
            /* populations */
            i64 n_pops, const i64 *size, const i64 *depth, const i64 *refractory, const i64 *reset_interval,
            const i64 *reset_offset, const double *keep_u, const double *keep_v, const double *vth,
-           double **bias, double **u, double **v, i64 **ref_end, double **ring, u8 **pending, u8 *stable,
+           double **bias, const u8 *bias_shared, double **u, double **v, i64 **ref_end, double **ring,
+           u8 **pending, u8 *stable, u8 *rest,
            /* sources: inputs first (raster per input), then populations; current spikes per source */
            i64 n_inputs, const i64 *in_size, u8 **raster, u8 **spk, u8 *fired,
            /* projections */
@@ -64,34 +65,42 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
             if (fired[src]) memset(sp, 0, (size_t)n);
             fired[src] = 0;
             if (stable[p] && !has_in && !reset) continue;
-            double *uu = u[p], *vv = v[p], *bb = bias[p], *a = ring[p] + slot * n;
+            /* at rest: the state is what a reset followed by an input-free step gives, so such a step changes nothing */
+            if (rest[p] && reset && !has_in) continue;
+            double *uu = u[p], *vv = v[p], *a = ring[p] + slot * n;
             i64 *re = ref_end[p];
             double ku = keep_u[p], kv = keep_v[p], th = vth[p];
-            i64 refr = refractory[p];
+            i64 refr = refractory[p], m = size[p];
             if (reset) { memset(uu, 0, (size_t)n * sizeof(double)); memset(vv, 0, (size_t)n * sizeof(double)); }
             u8 any = 0, moved = 0;
             i64 busy = 0; /* a neuron refractory now or later */
-            for (i64 i = 0; i < n; i++) {
-                double un = has_in ? uu[i] * ku + a[i] : uu[i] * ku;
-                double vn;
-                if (refr && !(re[i] < k)) vn = vv[i];
-                else { vn = vv[i] * kv + un; vn = vn + bb[i]; }
-                if (vn > th) {
-                    vn = 0.0;
-                    sp[i] = 1;
-                    any = 1;
-                    if (refr) re[i] = k + refr;
-                    i64 *o = out + 4 * (*n_out);
-                    o[0] = p; o[1] = i / size[p]; o[2] = k; o[3] = i % size[p];
-                    (*n_out)++;
+            for (i64 b = 0; b < trials; b++) {
+                const double *bb = bias[p] + (bias_shared[p] ? 0 : b * m);
+                for (i64 j = 0; j < m; j++) {
+                    i64 i = b * m + j;
+                    double un = has_in ? uu[i] * ku + a[i] : uu[i] * ku;
+                    double vn;
+                    if (refr && !(re[i] < k)) vn = vv[i];
+                    else { vn = vv[i] * kv + un; vn = vn + bb[j]; }
+                    if (vn > th) {
+                        vn = 0.0;
+                        sp[i] = 1;
+                        any = 1;
+                        if (refr) re[i] = k + refr;
+                        i64 *o = out + 4 * (*n_out);
+                        o[0] = p; o[1] = b; o[2] = k; o[3] = j;
+                        (*n_out)++;
+                    }
+                    if (refr && re[i] >= k) busy = 1;
+                    if (un != uu[i] || vn != vv[i]) moved = 1;
+                    uu[i] = un;
+                    vv[i] = vn;
                 }
-                if (refr && re[i] >= k) busy = 1;
-                if (un != uu[i] || vn != vv[i]) moved = 1;
-                uu[i] = un;
-                vv[i] = vn;
             }
             if (has_in) { memset(a, 0, (size_t)n * sizeof(double)); pending[p][slot] = 0; }
             stable[p] = !(any || has_in || reset || busy || moved);
+            if (reset && !has_in && !any) rest[p] = 1;
+            else if (has_in || any || moved) rest[p] = 0;
             fired[src] = any;
         }
         /* 3. projections: the sum over spiking rows (in row order), then into the ring */
@@ -111,11 +120,17 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
                         if (sp[b * n_pre + i]) r[b * n_post + i] += w[i * n_post + i];
                 continue;
             }
-            memset(tmp, 0, (size_t)(n_post * trials) * sizeof(double));
             for (i64 b = 0; b < trials; b++) {
-                double *c = tmp + b * n_post;
-                for (i64 i = 0; i < n_pre; i++) {
-                    if (!sp[b * n_pre + i]) continue;
+                const u8 *sb = sp + b * n_pre;
+                double *rb = r + b * n_post;
+                i64 first = -1, count = 0;
+                for (i64 i = 0; i < n_pre; i++) if (sb[i]) { if (first < 0) first = i; count++; }
+                if (!count) continue;
+                /* one row: ring + (0 + w) is ring + w; more: their sum first, in row order, then into the ring */
+                double *c = count == 1 ? rb : tmp;
+                if (count > 1) memset(tmp, 0, (size_t)n_post * sizeof(double));
+                for (i64 i = first; i < n_pre; i++) {
+                    if (!sb[i]) continue;
                     if (kind[q] == 1) {
                         const double *w = W[q] + i * n_post;
                         for (i64 j = 0; j < n_post; j++) c[j] += w[j];
@@ -123,8 +138,8 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
                         for (i64 e = indptr[q][i]; e < indptr[q][i + 1]; e++) c[indices[q][e]] += data[q][e];
                     }
                 }
+                if (count > 1) for (i64 j = 0; j < n_post; j++) rb[j] += tmp[j];
             }
-            for (i64 j = 0; j < n_post * trials; j++) r[j] += tmp[j];
         }
         /* 4. STDP (one trial) */
         for (i64 q = 0; q < n_proj; q++) {

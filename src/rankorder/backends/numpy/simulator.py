@@ -274,13 +274,16 @@ class CompiledNumpy:
         depth = [1 + max((q.spec.delay for q in self._projs if q.spec.post == p.name), default=0) for p in pops]
         size = kernel.i64([p.size for p in pops])
         keep = [kernel.f64([1.0 - getattr(p, f) for p in pops]) for f in ("du", "dv")]
-        bias = [kernel.f64(np.broadcast_to(biases[p.name], (trials, p.size))) for p in pops]
+        # a bias shared by every trial is passed once (run_biases broadcasts it: stride 0 over trials)
+        shared = kernel.u8([biases[p.name].strides[0] == 0 for p in pops] or [0])
+        bias = [kernel.f64(biases[p.name][0] if sh else biases[p.name]) for p, sh in zip(pops, shared)]
         u = [np.zeros(trials * p.size) for p in pops]
         v = [np.zeros(trials * p.size) for p in pops]
-        ref_end = [np.full(trials * p.size, -1, dtype=np.int64) for p in pops]
+        ref_end = [np.full(trials * p.size if p.refractory else 1, -1, dtype=np.int64) for p in pops]
         ring = [np.zeros(d * trials * p.size) for d, p in zip(depth, pops)]
         pending = [np.zeros(d, dtype=np.uint8) for d in depth]
         stable = np.zeros(len(pops), dtype=np.uint8)
+        rest = np.zeros(len(pops), dtype=np.uint8)
         raster = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
         spk = [np.zeros(trials * i.size, dtype=np.uint8) for i in inputs] + [np.zeros(trials * p.size, dtype=np.uint8)
                                                                              for p in pops]
@@ -288,7 +291,7 @@ class CompiledNumpy:
         projs = self._projs
         on = [p.stdp is not None and learn[p.spec.name] for p in projs]
         kind = kernel.i64([0 if p.diag else 2 if p.sparse else 1 for p in projs])
-        tmp = np.zeros(max([p.w.shape[1] * trials for p in projs], default=1))
+        tmp = np.zeros(max([p.w.shape[1] for p in projs], default=1))
         stdp = [p.stdp for p in projs]
         par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in stdp])
                for f in ("A_plus", "A_minus", "w_min", "w_max")}
@@ -300,7 +303,7 @@ class CompiledNumpy:
         clean = kernel.u8([p.clean for p in projs])
         n_out = np.zeros(1, dtype=np.int64)
         total = trials * int(size.sum())
-        out = np.empty((max(4 * total, 1 << 14), 4), dtype=np.int64)
+        out = np.empty((2 * total + (1 << 16), 4), dtype=np.int64)  # grows (doubling) when a step might not fit
         keepalive = [kernel.ptrs(a) for a in (bias, u, v, ref_end, ring, pending, raster, spk, [p.w for p in projs],
                                                [p.indptr if p.sparse else None for p in projs],
                                                [p.indices if p.sparse else None for p in projs],
@@ -324,8 +327,8 @@ class CompiledNumpy:
         while k < steps:
             k_end = k + 1 if record_weights else steps
             args = [I64(k), I64(k_end)] + fixed + [P(a.ctypes.data) for a in meta] + [
-                P(keep[0].ctypes.data), P(keep[1].ctypes.data), P(vth.ctypes.data), pb, pu, pv, pre_end, pring,
-                ppend, P(stable.ctypes.data), I64(n_in), P(in_size.ctypes.data), prast, pspk, P(fired.ctypes.data),
+                P(keep[0].ctypes.data), P(keep[1].ctypes.data), P(vth.ctypes.data), pb, P(shared.ctypes.data), pu, pv,
+                pre_end, pring, ppend, P(stable.ctypes.data), P(rest.ctypes.data), I64(n_in), P(in_size.ctypes.data), prast, pspk, P(fired.ctypes.data),
                 I64(len(projs)), P(pre.ctypes.data), P(post.ctypes.data), P(delay.ctypes.data), P(kind.ctypes.data),
                 pw, pptr, pind, pdat, P(tmp.ctypes.data), P(learn_u8.ctypes.data)] + [
                 P(par[f].ctypes.data) for f in ("A_plus", "A_minus")] + [
