@@ -170,7 +170,7 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
             for (i64 i = 0; i < n_pre; i++) {
                 double *wr = w + i * n_post;
                 const u8 *mr = m + i * n_post;
-                if (sp[i]) { /* a pre spike: the whole row */
+                if (sp[i] && y_live[q]) { /* a pre spike: the whole row (a post trace all 0 changes nothing) */
                     double axp = ap * xx[i];
                     for (i64 j = 0; j < n_post; j++) {
                         double d = (sq[j] ? axp : 0.0) - am * yy[j];
