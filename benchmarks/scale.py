@@ -74,9 +74,38 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
          "neurons": sum(p.size for p in net.populations),
          "accuracy": float(np.mean(result.decisions() == test_y))}
     r["total_s"] = t_build + t_compile + t_sim
+    r["simulate_cpu_s"] = r["train"]["cpu_s"] + r["test"]["cpu_s"]
+    r["synaptic_events"] = r["train"]["synaptic_events"] + r["test"]["synaptic_events"]
+    r.update(predictions(net, n_features, n_classes, train, test))
     r["steps_per_s"] = (r["train"]["steps"] + r["test"]["steps"]) / t_sim
     r["synaptic_events_per_s"] = (r["train"]["synaptic_events"] + r["test"]["synaptic_events"]) / t_sim
     common.emit(r)
+
+
+def predictions(net, n_features: int, n_classes: int, train: int, test: int) -> dict:
+    """What the connectivity predicts, before measuring.
+
+    Events: each traversal's 3 packets reach ``previous`` (3 F spikes), each
+    spike crosses every class's order layer (C * F * L synapses), and every
+    class is trained and tested ``train`` / ``test`` times: 3 (train + test)
+    C^2 F^2 L, less the features the encoder leaves silent (value < 0.1).
+    Memory: the dense weight matrices (float64) and masks (bool), once in the
+    Network and once in the compiled copy, CSR arrays of sparse projections,
+    and the batched test's state per neuron and trial (u, v, bias when per
+    trial, one ring slot per delay, spike flag).
+    """
+    from rankorder.backends.numpy.simulator import SPARSE_DENSITY
+
+    L = 32
+    dense = sum(p.mask.size for p in net.projections)
+    sparse = sum(p.n_synapses for p in net.projections if p.connector == "explicit" and p.plasticity is None
+                 and p.n_synapses <= SPARSE_DENSITY * p.mask.size)
+    trials = test * n_classes
+    depth = {pop.name: 1 + max((q.delay for q in net.projections if q.post == pop.name), default=0)
+             for pop in net.populations}
+    state = sum(trials * pop.size * (8 + 8 + 8 * depth[pop.name] + 1) for pop in net.populations)
+    return {"events_predicted": 3 * (train + test) * n_classes ** 2 * n_features ** 2 * L,
+            "memory_predicted_mib": (dense * 2 * (8 + 1) + sparse * (8 + 8) + state) / 2**20}
 
 
 def fit(xs, ys) -> float | None:
@@ -90,34 +119,43 @@ def fit(xs, ys) -> float | None:
 
 def figure(data: dict) -> None:
     plt = common.pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     markers = {2: "o", 10: "s", 77: "^"}
+    everything = []
     for name, rows in data["points"].items():
         ok = [r for r in rows if r.get("ok")]
+        everything += ok
         for c in sorted({r["n_classes"] for r in ok}):
             sub = sorted([r for r in ok if r["n_classes"] == c], key=lambda r: r["n_features"])
-            syn = [r["plastic_synapses"] for r in sub]
             kw = dict(marker=markers.get(c, "o"), label=f"{name}, C = {c}")
-            axes[0].plot(syn, [r["train"]["cpu_s"] / r["train"]["steps"] * 1e3 for r in sub], **kw)
-            axes[1].plot(syn, [r["test"]["wall_s"] / max(r["test"]["trial_steps"], 1) * 1e6 for r in sub], **kw)
-            axes[2].plot(syn, [r["peak_above_baseline_mib"] for r in sub], **kw)
-    x = np.logspace(2, 7.2, 10)
-    for ax, title, unit in ((axes[0], "training: CPU time per step", "ms"),
-                            (axes[1], "batched test: wall time per trial-step", "us"),
-                            (axes[2], "peak memory above the process after imports", "MiB")):
+            axes[0].plot([r["events_predicted"] for r in sub], [r["synaptic_events"] for r in sub], **kw)
+            axes[1].plot([r["plastic_synapses"] for r in sub], [r["simulate_cpu_s"] for r in sub], **kw)
+            axes[2].plot([r["memory_predicted_mib"] for r in sub], [r["peak_above_baseline_mib"] for r in sub], **kw)
+    if everything:
+        lo = min(r["events_predicted"] for r in everything)
+        hi = max(r["events_predicted"] for r in everything)
+        axes[0].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
+        lo = min(r["memory_predicted_mib"] for r in everything)
+        hi = max(r["memory_predicted_mib"] for r in everything)
+        axes[2].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
+        big = max(everything, key=lambda r: r["plastic_synapses"])
+        xs = np.array([min(r["plastic_synapses"] for r in everything), big["plastic_synapses"]])
+        axes[1].plot(xs, big["simulate_cpu_s"] * xs / big["plastic_synapses"], "k:", lw=1,
+                     label="proportional (through the largest)")
+    labels = (("synaptic events predicted  3 (train+test) C^2 F^2 L", "synaptic events measured",
+               "events: measured vs the connectivity's count"),
+              ("plastic synapses  C F^2 L", "CPU seconds (training + test)", "simulation cost"),
+              ("memory predicted (MiB)", "peak memory above baseline (MiB)", "memory: measured vs predicted"))
+    for ax, (xl, yl, title) in zip(axes, labels):
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("plastic synapses  C * F * F * L")
-        ax.set_ylabel(unit)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
         ax.set_title(title, fontsize=10)
         ax.grid(True, which="major", alpha=0.3)
-    ys = [r for rows in data["points"].values() for r in rows if r.get("ok")]
-    if ys:  # a slope-1 guide through the largest point's training cost
-        big = max(ys, key=lambda r: r["plastic_synapses"])
-        y0 = big["train"]["cpu_s"] / big["train"]["steps"] * 1e3
-        axes[0].plot(x, y0 * x / big["plastic_synapses"], "k:", lw=1, label="proportional to synapses")
-    axes[0].legend(fontsize=7)
-    fig.suptitle("Traversal network scale family: F in {3..64} features, C in {2, 10, 77} classes, L = 32 levels")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Traversal network, F in {{3..64}} features, C in {{2, 10, 77}} classes, L = 32 levels; "
+                 f"{data['train_per_class']} training + {data['test_per_class']} test traversals per class")
     fig.tight_layout()
     common.save_figure(fig, "scale")
 
@@ -166,14 +204,20 @@ def main(argv=None) -> dict:
                 common.write("scale", data)
         ok = [r for r in rows if r.get("ok")]
         if ok:
-            syn = [r["plastic_synapses"] for r in ok]
+            big = [r for r in ok if r["plastic_synapses"] >= 1e5]  # past the per-step overheads
             data["fits"][name] = {
-                "train_cpu_per_step_vs_plastic_synapses": fit(syn, [r["train"]["cpu_s"] / r["train"]["steps"]
-                                                                    for r in ok]),
-                "test_wall_per_trial_step_vs_plastic_synapses": fit(syn, [r["test"]["wall_s"] /
-                                                                          r["test"]["trial_steps"] for r in ok]),
-                "peak_memory_above_baseline_vs_plastic_synapses": fit(syn, [r["peak_above_baseline_mib"]
-                                                                            for r in ok]),
+                "exponent_cpu_vs_plastic_synapses_at_C77": fit(
+                    [r["plastic_synapses"] for r in ok if r["n_classes"] == 77],
+                    [r["simulate_cpu_s"] for r in ok if r["n_classes"] == 77]),
+                "exponent_cpu_vs_predicted_events_above_1e5_synapses": fit(
+                    [r["events_predicted"] for r in big], [r["simulate_cpu_s"] for r in big]),
+                "exponent_events_measured_vs_predicted": fit([r["events_predicted"] for r in ok],
+                                                             [r["synaptic_events"] for r in ok]),
+                "events_measured_over_predicted": [r["synaptic_events"] / r["events_predicted"] for r in ok],
+                "cpu_ns_per_event_above_1e5_synapses": [1e9 * r["simulate_cpu_s"] / r["synaptic_events"]
+                                                        for r in big],
+                "memory_measured_over_predicted": [r["peak_above_baseline_mib"] / r["memory_predicted_mib"]
+                                                   for r in ok],
                 "plastic_synapses_match_prediction": all(r["plastic_synapses"] == r["plastic_synapses_predicted"]
                                                          for r in ok),
             }

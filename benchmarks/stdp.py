@@ -169,6 +169,18 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def rerun_brian2_cpp(repeats: int) -> dict:
+    """The already built cpp_standalone binary, run again ``repeats`` times (each from its initial state)."""
+    import subprocess
+
+    directory = common.CACHE / "brian2_stdp_standalone"
+    runs = []
+    for _ in range(repeats):
+        subprocess.run(["./main"], cwd=directory, check=True, capture_output=True)
+        runs.append(float((directory / "results" / "last_run_info.txt").read_text().split()[0]))
+    return {"run_s": min(runs), "run_s_all": runs}
+
+
 def save_spikes(variant, pre, post, w):
     d = common.CACHE / "stdp"
     d.mkdir(parents=True, exist_ok=True)
@@ -193,8 +205,12 @@ def _sorted(a):
 
 
 def child(variant: str, repeats: int) -> None:
-    fn = {"reference": run_reference, "brian2_cpp_standalone": run_brian2_cpp, "brian2_numpy": run_brian2_numpy}
+    fn = {"reference": run_reference, "brian2_cpp_standalone": run_brian2_cpp, "brian2_numpy": run_brian2_numpy,
+          "rerun_cpp": rerun_brian2_cpp}
     r = fn[variant](repeats)
+    if variant == "rerun_cpp":
+        common.emit(r)
+        return
     r["variant"] = variant
     r["steps"] = STEPS
     r["steps_per_s"] = STEPS / r["run_s"]
@@ -223,8 +239,9 @@ def figure(data: dict) -> None:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--variant", choices=VARIANTS)
+    ap.add_argument("--variant", choices=VARIANTS + ("rerun_cpp",))
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=4, help="interleaved rounds of reference and cpp_standalone runs")
     a = ap.parse_args(argv)
     if a.child:
         child(a.variant, a.repeats)
@@ -233,14 +250,31 @@ def main(argv=None) -> dict:
                                              "plastic_synapses": N_IN * N_OUT, "duration_s": DURATION, "dt_s": DT,
                                              "seed": SEED},
             "machine": common.machine(), "repeats": a.repeats,
-            "timing": "run_s: best of repeats, simulation only (Brian2 cpp_standalone: the binary's own run timer); "
-                      "total_s: network construction + code generation + compile + one run",
+            "timing": "run_s: best of all repeats over interleaved rounds, simulation only (Brian2 cpp_standalone: the "
+                      "binary's own run timer; the reference: the whole compiled.run call); total_s: network "
+                      "construction + code generation + compile + one run, from a fresh build directory",
             "variants": {}}
     for v in VARIANTS:
         reps = a.repeats if v != "brian2_numpy" else max(1, min(a.repeats, 3))
         data["variants"][v] = common.child("stdp.py", "--variant", v, "--repeats", str(reps))
         print(f"stdp {v}: {data['variants'][v].get('run_s', data['variants'][v].get('error'))}", file=sys.stderr)
-    ref = data["variants"]["reference"]
+    ref, cpp = data["variants"]["reference"], data["variants"]["brian2_cpp_standalone"]
+    if ref.get("ok") and cpp.get("ok"):
+        # the load on a shared machine changes by the second: alternate the two, keep each one's best run
+        ref_runs, cpp_runs = [ref["run_s"]], list(cpp["run_s_all"])
+        for _ in range(a.rounds):
+            r = common.child("stdp.py", "--variant", "reference", "--repeats", str(a.repeats))
+            c = common.child("stdp.py", "--variant", "rerun_cpp", "--repeats", str(a.repeats))
+            if r.get("ok") and c.get("ok"):
+                ref_runs.append(r["run_s"])
+                cpp_runs += c["run_s_all"]
+        data["interleaved"] = {"rounds": a.rounds, "reference_best_per_round_s": ref_runs,
+                               "cpp_standalone_runs_s": cpp_runs}
+        for v, best in (("reference", min(ref_runs)), ("brian2_cpp_standalone", min(cpp_runs))):
+            d = data["variants"][v]
+            d["run_s"] = best
+            d["steps_per_s"] = STEPS / best
+            d["synaptic_events_per_s"] = d["synaptic_events"] / best
     for v in VARIANTS[1:]:
         got = data["variants"][v]
         if ref.get("ok") and got.get("ok"):
