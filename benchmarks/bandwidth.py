@@ -1,7 +1,8 @@
 """This machine's memory bandwidth, STREAM-style, one core: the bound a synaptic event's bytes are set against.
 
-Triad ``c = a + s * b`` in float64 moves 24 bytes per element (two reads and
-a write; write-allocate traffic not counted) and copy ``c = a`` 16. Measured
+Triad ``c = a + s * b`` in float64, in NumPy two passes (``t = 3 b``: 16
+bytes per element; ``c = a + t``: 24), moves 40 bytes per element, and copy
+``c = a`` 16 (write-allocate traffic not counted). Measured
 for a working set that stays in the L2 cache (the STDP benchmark's 0.8 MB
 weight matrix does) and for one far beyond every cache (DRAM). Best of
 several repeats.
@@ -32,19 +33,19 @@ def measure(n: int, repeats: int) -> dict:
         t = time.perf_counter()
         for _ in range(inner):
             np.multiply(b, 3.0, out=tmp)
-            np.add(a, tmp, out=c)  # two passes: 24 + 24 bytes per element in NumPy
+            np.add(a, tmp, out=c)  # two passes: 16 + 24 bytes per element
         best_triad = min(best_triad, (time.perf_counter() - t) / inner)
         t = time.perf_counter()
         for _ in range(inner):
             np.copyto(c, a)
         best_copy = min(best_copy, (time.perf_counter() - t) / inner)
-    return {"elements": n, "bytes_per_array": 8 * n, "triad_gb_per_s": 48 * n / best_triad / 1e9,
+    return {"elements": n, "bytes_per_array": 8 * n, "triad_gb_per_s": 40 * n / best_triad / 1e9,
             "copy_gb_per_s": 16 * n / best_copy / 1e9}
 
 
 def main(argv=None) -> dict:
     data = {"benchmark": "bandwidth", "machine": common.machine(),
-            "method": "NumPy, one thread; triad as multiply + add (48 bytes/element over two passes), copy 16 "
+            "method": "NumPy, one thread; triad as multiply + add (40 bytes/element over two passes), copy 16 "
                       "bytes/element; best of 5",
             "results": {k: measure(n, 5) for k, n in SIZES.items()}}
     common.write("bandwidth", data)

@@ -108,15 +108,45 @@ def mark_baseline() -> None:
     _BASELINE[:] = [current_rss_mib()]
 
 
+def peak_rss_mib() -> float:
+    """This process's peak resident size (VmHWM: unlike ru_maxrss, not inherited from the parent over exec)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except (OSError, ValueError):
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def emit(result: dict) -> None:
     """A child's last line: its result, with its own peak memory and that of its children (a compiled binary)."""
-    result["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    result["peak_rss_mib"] = peak_rss_mib()
     if _BASELINE:
         result["baseline_rss_mib"] = _BASELINE[0]
         result["peak_above_baseline_mib"] = result["peak_rss_mib"] - _BASELINE[0]
-    result["peak_rss_children_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     sys.stdout.write("\n" + json.dumps(result, default=io._json_default) + "\n")
     sys.stdout.flush()
+
+
+def run_sampled(cmd: list[str], cwd) -> tuple[float, float | None]:
+    """Run ``cmd``; (wall seconds, its peak resident MiB sampled from /proc every millisecond, None if unseen)."""
+    t = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peak = None
+    status = Path(f"/proc/{proc.pid}/status")
+    while proc.poll() is None:
+        try:
+            for line in status.read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    peak = max(peak or 0.0, int(line.split()[1]) / 1024)
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.001)
+    wall = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd[0]} exited with {proc.returncode}")
+    return wall, peak
 
 
 def synaptic_events(network, result) -> int:

@@ -8,6 +8,7 @@ from these files. ``--quick`` runs a small grid (a smoke run, minutes).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -67,6 +68,10 @@ def main(argv=None) -> None:
         parts[name] = job()
         seconds[name] = time.perf_counter() - t
         print(f"{name}: {seconds[name]:.0f} s", file=sys.stderr)
+    for name, _ in jobs:  # a part not run this time: its last results file
+        f = common.RESULTS / f"{name}.json"
+        if name not in parts and f.exists():
+            parts[name] = json.loads(f.read_text())
     parts["_seconds"] = seconds
     common.write("summary", summary(parts))
     print(f"wrote {common.RESULTS}/", file=sys.stderr)

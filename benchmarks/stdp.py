@@ -132,8 +132,6 @@ def run_brian2_numpy(repeats: int) -> dict:
 
 
 def run_brian2_cpp(repeats: int) -> dict:
-    import subprocess
-
     import brian2 as b2
 
     directory = common.CACHE / "brian2_stdp_standalone"
@@ -148,16 +146,18 @@ def run_brian2_cpp(repeats: int) -> dict:
     first_run = float(b2.device._last_run_time)
     pre, post, w = _b2_outputs(syn, mon_in, mon_out)
     save_spikes("brian2_cpp_standalone", pre, post, w)
-    runs, walls, cpus = [first_run], [], []
+    runs, walls, cpus, peaks = [first_run], [], [], []
     for _ in range(repeats - 1):  # the binary again, from its initial state
-        t, c = time.perf_counter(), _children_cpu()
-        subprocess.run(["./main"], cwd=directory, check=True, capture_output=True)
-        walls.append(time.perf_counter() - t)
+        c = _children_cpu()
+        wall, peak = common.run_sampled(["./main"], directory)
+        walls.append(wall)
+        peaks.append(peak)
         cpus.append(_children_cpu() - c)
         info = (directory / "results" / "last_run_info.txt").read_text().split()
         runs.append(float(info[0]))
     return {"run_s": min(runs), "run_s_all": runs, "binary_process_wall_s": min(walls) if walls else None,
             "binary_process_cpu_s": min(cpus) if cpus else None,
+            "binary_peak_rss_mib": max([p for p in peaks if p] or [None]),
             "total_s": total, "compile_s": total - first_run, "pre_spikes": len(pre), "post_spikes": len(post),
             "synaptic_events": len(pre) * N_OUT}
 
@@ -171,14 +171,14 @@ def _children_cpu() -> float:
 
 def rerun_brian2_cpp(repeats: int) -> dict:
     """The already built cpp_standalone binary, run again ``repeats`` times (each from its initial state)."""
-    import subprocess
-
     directory = common.CACHE / "brian2_stdp_standalone"
     runs = []
+    peaks = []
     for _ in range(repeats):
-        subprocess.run(["./main"], cwd=directory, check=True, capture_output=True)
+        _, peak = common.run_sampled(["./main"], directory)
+        peaks.append(peak)
         runs.append(float((directory / "results" / "last_run_info.txt").read_text().split()[0]))
-    return {"run_s": min(runs), "run_s_all": runs}
+    return {"run_s": min(runs), "run_s_all": runs, "binary_peak_rss_mib": max([p for p in peaks if p] or [None])}
 
 
 def save_spikes(variant, pre, post, w):
