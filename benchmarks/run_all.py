@@ -1,6 +1,6 @@
 """Every benchmark, one command: ``make benchmarks`` (or ``python benchmarks/run_all.py``).
 
-Writes benchmarks/results/{bandwidth,reproduction,stdp,traversal,scale,summary}.json and
+Writes benchmarks/results/{bandwidth,engines,reproduction,stdp,traversal,scale,summary}.json and
 stdp.png, traversal.png, scale.png. docs/performance.md reads its numbers
 from these files. ``--quick`` runs a small grid (a smoke run, minutes).
 """
@@ -16,6 +16,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bandwidth  # noqa: E402
 import common  # noqa: E402
+import engines  # noqa: E402
 import reproduction  # noqa: E402
 import scale  # noqa: E402
 import stdp  # noqa: E402
@@ -44,6 +45,7 @@ def summary(parts: dict) -> dict:
         if failed:
             s["scale"].setdefault("failed", {})[n] = [(r["n_features"], r["n_classes"], r.get("error")) for r in failed]
     s["bandwidth"] = parts.get("bandwidth", {}).get("results")
+    s["engines"] = {k: v for k, v in parts.get("engines", {}).get("work", {}).items()}
     reps = parts.get("reproduction", {})
     s["reproduction"] = {k: reps.get(k) for k in ("wall_s", "cpu_s", "peak_rss_mib", "experiments", "error")
                          if k in reps}
@@ -53,10 +55,11 @@ def summary(parts: dict) -> dict:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes: F in {3, 8}, C = 2; 10/40 traversals")
-    ap.add_argument("--skip", nargs="*", default=[], choices=["bandwidth", "reproduction", "stdp", "traversal", "scale"])
+    ap.add_argument("--skip", nargs="*", default=[], choices=["bandwidth", "engines", "reproduction", "stdp", "traversal", "scale"])
     a = ap.parse_args(argv)
     parts, seconds = {}, {}
     jobs = [("bandwidth", lambda: bandwidth.main([])),
+            ("engines", lambda: engines.main([])),
             ("reproduction", lambda: reproduction.main([])),
             ("stdp", lambda: stdp.main(["--repeats", "2" if a.quick else "5"])),
             ("traversal", lambda: traversal.main(["--train", "10", "--trials", "40"] if a.quick else [])),

@@ -74,7 +74,48 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
             if (reset) { memset(uu, 0, (size_t)n * sizeof(double)); memset(vv, 0, (size_t)n * sizeof(double)); }
             u8 any = 0, moved = 0;
             i64 busy = 0; /* a neuron refractory now or later */
-            for (i64 b = 0; b < trials; b++) {
+            for (i64 b = 0; b < trials && !refr; b++) {
+                /* no refractoriness: branch-free, so the compiler vectorises it; spikes are recorded after */
+                const double *bb = bias[p] + (bias_shared[p] ? 0 : b * m), *ab = a + b * m;
+                double *ub = uu + b * m, *vb = vv + b * m;
+                u8 *sb = sp + b * m, an = 0, mv = 0;
+                if (has_in) {
+                    for (i64 j = 0; j < m; j++) {
+                        double un = ub[j] * ku + ab[j];
+                        double vn = vb[j] * kv + un;
+                        vn = vn + bb[j];
+                        u8 sj = vn > th;
+                        mv |= (un != ub[j]) | (vn != vb[j]);
+                        an |= sj;
+                        sb[j] = sj;
+                        ub[j] = un;
+                        vb[j] = sj ? 0.0 : vn;
+                    }
+                } else {
+                    for (i64 j = 0; j < m; j++) {
+                        double un = ub[j] * ku;
+                        double vn = vb[j] * kv + un;
+                        vn = vn + bb[j];
+                        u8 sj = vn > th;
+                        mv |= (un != ub[j]) | (vn != vb[j]);
+                        an |= sj;
+                        sb[j] = sj;
+                        ub[j] = un;
+                        vb[j] = sj ? 0.0 : vn;
+                    }
+                }
+                moved |= mv;
+                if (an) {
+                    any = 1;
+                    for (i64 j = 0; j < m; j++) {
+                        if (!sb[j]) continue;
+                        i64 *o = out + 4 * (*n_out);
+                        o[0] = p; o[1] = b; o[2] = k; o[3] = j;
+                        (*n_out)++;
+                    }
+                }
+            }
+            for (i64 b = 0; b < trials && refr; b++) {
                 const double *bb = bias[p] + (bias_shared[p] ? 0 : b * m);
                 for (i64 j = 0; j < m; j++) {
                     i64 i = b * m + j;
