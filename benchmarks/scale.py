@@ -18,6 +18,7 @@ and memory against that count.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -129,7 +130,7 @@ def figure(data: dict) -> None:
             sub = sorted([r for r in ok if r["n_classes"] == c], key=lambda r: r["n_features"])
             kw = dict(marker=markers.get(c, "o"), label=f"{name}, C = {c}")
             axes[0].plot([r["events_predicted"] for r in sub], [r["synaptic_events"] for r in sub], **kw)
-            axes[1].plot([r["plastic_synapses"] for r in sub], [r["simulate_cpu_s"] for r in sub], **kw)
+            axes[1].plot([r["events_predicted"] for r in sub], [r["simulate_cpu_s"] for r in sub], **kw)
             axes[2].plot([r["memory_predicted_mib"] for r in sub], [r["peak_above_baseline_mib"] for r in sub], **kw)
     if everything:
         lo = min(r["events_predicted"] for r in everything)
@@ -138,13 +139,14 @@ def figure(data: dict) -> None:
         lo = min(r["memory_predicted_mib"] for r in everything)
         hi = max(r["memory_predicted_mib"] for r in everything)
         axes[2].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
-        big = max(everything, key=lambda r: r["plastic_synapses"])
-        xs = np.array([min(r["plastic_synapses"] for r in everything), big["plastic_synapses"]])
-        axes[1].plot(xs, big["simulate_cpu_s"] * xs / big["plastic_synapses"], "k:", lw=1,
+        big = max(everything, key=lambda r: r["events_predicted"])
+        xs = np.array([min(r["events_predicted"] for r in everything), big["events_predicted"]])
+        axes[1].plot(xs, big["simulate_cpu_s"] * xs / big["events_predicted"], "k:", lw=1,
                      label="proportional (through the largest)")
     labels = (("synaptic events predicted  3 (train+test) C^2 F^2 L", "synaptic events measured",
                "events: measured vs the connectivity's count"),
-              ("plastic synapses  C F^2 L", "CPU seconds (training + test)", "simulation cost"),
+              ("synaptic events predicted  3 (train+test) C^2 F^2 L", "CPU seconds (training + test)",
+               "simulation cost against the connectivity's count"),
               ("memory predicted (MiB)", "peak memory above baseline (MiB)", "memory: measured vs predicted"))
     for ax, (xl, yl, title) in zip(axes, labels):
         ax.set_xscale("log")
@@ -171,7 +173,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--test", type=int, default=2, help="test traversals per class")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=1800, help="seconds per point before it is reported as such")
+    ap.add_argument("--plot-only", action="store_true", help="redraw scale.png from scale.json")
     a = ap.parse_args(argv)
+    if a.plot_only:
+        data = json.loads((common.RESULTS / "scale.json").read_text())
+        figure(data)
+        return data
     if a.child:
         child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed)
         return {}
