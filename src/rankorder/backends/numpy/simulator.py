@@ -8,7 +8,10 @@
 4. every plastic projection with learning on updates its traces and weights
    (Lava's Loihi2FLearningRule, floating point, t_epoch = 1), then clips.
 
-It computes exactly those floating-point operations, element by element, but
+It runs in C when a compiler is there (kernel.py, ``_kernel.c``: the same
+operations in the same order, no fused multiply-add) and in NumPy otherwise;
+both are held bit for bit to the loop as first written (tests/backends). It
+computes exactly those floating-point operations, element by element, but
 skips work whose result is known (docs/performance.md):
 
 - a population with nothing arriving, no reset due, and a state the last
