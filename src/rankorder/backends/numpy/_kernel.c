@@ -40,6 +40,7 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
         total_neurons += size[p] * trials;
         if (size[p] > max_size) max_size = size[p];
     }
+    for (i64 s = 0; s < n_inputs; s++) total_neurons += in_size[s] * trials; /* inputs are recorded too */
     i64 *cols = malloc((size_t)max_size * sizeof(i64)); /* the post neurons that spiked, ascending */
     if (!cols) return -1;
     for (i64 k = k_start; k < k_end; k++) {
@@ -51,7 +52,13 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
             for (i64 b = 0; b < trials; b++) {
                 const u8 *src = raster[s] + (b * steps + k) * n;
                 memcpy(spk[s] + b * n, src, (size_t)n);
-                for (i64 i = 0; i < n && !any; i++) any |= src[i];
+                for (i64 i = 0; i < n; i++) {
+                    if (!src[i]) continue;
+                    any = 1;
+                    i64 *o = out + 4 * (*n_out); /* recorded as population n_pops + s */
+                    o[0] = n_pops + s; o[1] = b; o[2] = k; o[3] = i;
+                    (*n_out)++;
+                }
             }
             fired[s] = any;
         }

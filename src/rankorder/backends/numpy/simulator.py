@@ -305,7 +305,7 @@ class CompiledNumpy:
         live = [np.zeros(len(projs), dtype=np.uint8) for _ in range(2)]
         clean = kernel.u8([p.clean for p in projs])
         n_out = np.zeros(1, dtype=np.int64)
-        total = trials * int(size.sum())
+        total = trials * (int(size.sum()) + sum(i.size for i in inputs))
         out = np.empty((2 * total + (1 << 16), 4), dtype=np.int64)  # grows (doubling) when a step might not fit
         keepalive = [kernel.ptrs(a) for a in (bias, u, v, ref_end, ring, pending, raster, spk, [p.w for p in projs],
                                                [p.indptr if p.sparse else None for p in projs],
@@ -353,10 +353,10 @@ class CompiledNumpy:
         rec = out[: int(n_out[0])]
         order = np.argsort(rec[:, 0] * trials + rec[:, 1], kind="stable")
         rec = rec[order]
-        bounds = np.searchsorted(rec[:, 0], np.arange(len(pops) + 1))
-        spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
-        for i, p in enumerate(pops):
-            spikes[p.name] = np.ascontiguousarray(rec[bounds[i]:bounds[i + 1], 1:])
+        bounds = np.searchsorted(rec[:, 0], np.arange(len(pops) + n_in + 1))
+        spikes = {}
+        for i, name in enumerate([p.name for p in pops] + [inp.name for inp in inputs]):
+            spikes[name] = np.ascontiguousarray(rec[bounds[i]:bounds[i + 1], 1:])
         return Result(net, steps, trials, spikes, self.weights, history, backend="numpy", settings={})
 
 
