@@ -35,13 +35,12 @@ SIGMA = 0.05
 
 
 def counts(n_features: int, n_classes: int) -> dict:
-    from rankorder.model import traversal_network
+    """The traversal network's size, from its parameters alone (the child counts the built network)."""
     from rankorder.model.traversal import TraversalParams
 
     levels = TraversalParams(n_features, n_classes).levels
     return {"plastic_synapses_predicted": n_classes * n_features * n_features * levels, "levels": levels,
-            "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes,
-            "_builder": traversal_network}
+            "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes}
 
 
 def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int) -> None:
@@ -197,7 +196,6 @@ def main(argv=None) -> dict:
         for c in a.classes:
             for f in a.features:
                 pred = counts(f, c)
-                pred.pop("_builder")
                 r = common.child("scale.py", "--backend", name, "--features", str(f), "--classes", str(c),
                                  "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed),
                                  timeout=a.timeout)
