@@ -44,6 +44,17 @@ def _compiler() -> str | None:
     return None
 
 
+def _cpu() -> str:
+    """The CPU's model and flags: ``-march=native`` code is only reused on the same kind of CPU."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        import platform
+
+        return platform.machine() + platform.processor()
+    return ";".join(sorted({ln for ln in lines if ln.startswith(("model name", "flags"))}))
+
+
 def load():
     """The loaded kernel, or None (then ``error()`` says why)."""
     global _lib, _error
@@ -57,7 +68,7 @@ def load():
         _error = "no C compiler found (set CC)"
         return None
     src = SOURCE.read_bytes()
-    key = hashlib.sha256(src + " ".join([cc] + FLAGS).encode()).hexdigest()[:16]
+    key = hashlib.sha256(src + " ".join([cc] + FLAGS + [_cpu()]).encode()).hexdigest()[:16]
     d = cache_dir()
     so = d / f"kernel-{key}.so"
     try:

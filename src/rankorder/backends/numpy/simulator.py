@@ -135,7 +135,12 @@ class _Proj:
 
 
 class CompiledNumpy:
-    """``engine``: "c" runs the compiled step loop (kernel.py), "numpy" the NumPy loop; both give the same bits."""
+    """``engine``: "c" runs the compiled step loop (kernel.py), "numpy" the NumPy loop; both give the same bits.
+
+    The compiled loop implements exactly the NumPy loop: a compile setting that
+    changes what a step computes must either be added to ``_kernel.c`` too or
+    set ``engine = "numpy"``.
+    """
 
     def __init__(self, network: Network):
         self.network = network
