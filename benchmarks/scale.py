@@ -1,0 +1,235 @@
+"""Scale family: the traversal network at F features x C classes, on every backend present.
+
+F in {3, 8, 16, 32, 64}, C in {2, 10, 77} (77: the YCB object set's size). Each
+point compiles the network once, trains every class (one learning run per
+class, ``--train`` traversals each, teacher bias on) and runs one batched test
+(``--test`` traversals per class) of random objects, in its own process.
+
+The network's own connectivity (rankorder.model.traversal): per class an
+all-to-all plastic order layer ``previous (F) -> detect_c (F * L)``, so
+``C * F * F * L`` plastic synapses (L = 32 levels), plus ``2 C F L`` gate and
+cancel synapses and ``C F L`` evidence synapses. The plot sets measured time
+and memory against that count.
+
+    python benchmarks/scale.py                    # all backends, the full grid
+    python benchmarks/scale.py --backends numpy --features 3 8 --classes 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import harness as bk  # noqa: E402
+import common  # noqa: E402
+
+FEATURES = (3, 8, 16, 32, 64)
+CLASSES = (2, 10, 77)
+SIGMA = 0.05
+
+
+def counts(n_features: int, n_classes: int) -> dict:
+    """The traversal network's size, from its parameters alone (the child counts the built network)."""
+    from rankorder.model.traversal import TraversalParams
+
+    levels = TraversalParams(n_features, n_classes).levels
+    return {"plastic_synapses_predicted": n_classes * n_features * n_features * levels, "levels": levels,
+            "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes}
+
+
+def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int) -> None:
+    from rankorder.experiments.common import add_noise
+    from rankorder.experiments.network import train_and_test
+    from rankorder.model import traversal_network
+
+    from rankorder import backends
+
+    backends.get(name)
+    common.mark_baseline()  # imports done: what follows is the network's
+    t0 = time.perf_counter()
+    net = traversal_network(n_features, n_classes)
+    t_build = time.perf_counter() - t0
+    rng = np.random.default_rng(seed)
+    base = rng.random((n_classes, 3, n_features))
+    train_x = add_noise(np.repeat(base, train, axis=0), SIGMA, "feature", rng)
+    train_y = np.repeat(np.arange(n_classes), train)
+    test_x = add_noise(np.repeat(base, test, axis=0), SIGMA, "feature", rng)
+    test_y = np.repeat(np.arange(n_classes), test)
+    compiled, settings, t_compile = bk.compile_network(name, net)
+    counting = bk.Counting(compiled)
+    t = time.perf_counter()
+    result = train_and_test(counting, train_x, train_y, test_x)
+    t_sim = time.perf_counter() - t
+    plastic = sum(p.n_synapses for p in net.plastic)
+    r = {"backend": name, "settings": settings, "n_features": n_features, "n_classes": n_classes,
+         "train_per_class": train, "test_per_class": test, "build_s": t_build, "compile_s": t_compile,
+         "simulate_s": t_sim, "train": counting.totals(True), "test": counting.totals(False),
+         "plastic_synapses": plastic, "synapses": sum(p.n_synapses for p in net.projections),
+         "neurons": sum(p.size for p in net.populations),
+         "accuracy": float(np.mean(result.decisions() == test_y))}
+    r["total_s"] = t_build + t_compile + t_sim
+    r["simulate_cpu_s"] = r["train"]["cpu_s"] + r["test"]["cpu_s"]
+    r["synaptic_events"] = r["train"]["synaptic_events"] + r["test"]["synaptic_events"]
+    r.update(predictions(net, n_features, n_classes, train, test))
+    r["steps_per_s"] = (r["train"]["steps"] + r["test"]["steps"]) / t_sim
+    r["synaptic_events_per_s"] = (r["train"]["synaptic_events"] + r["test"]["synaptic_events"]) / t_sim
+    common.emit(r)
+
+
+def predictions(net, n_features: int, n_classes: int, train: int, test: int) -> dict:
+    """What the connectivity predicts, before measuring.
+
+    Events: each traversal's 3 packets reach ``previous`` (3 F spikes), each
+    spike crosses every class's order layer (C * F * L synapses), and every
+    class is trained and tested ``train`` / ``test`` times: 3 (train + test)
+    C^2 F^2 L, less the features the encoder leaves silent (value < 0.1).
+    Memory: the dense weight matrices (float64) and masks (bool), once in the
+    Network and once in the compiled copy, CSR arrays of sparse projections,
+    and the batched test's state per neuron and trial (u, v, bias when per
+    trial, one ring slot per delay, spike flag).
+    """
+    from rankorder.backends.numpy.simulator import SPARSE_DENSITY
+
+    L = 32
+    dense = sum(p.mask.size for p in net.projections)
+    sparse = sum(p.n_synapses for p in net.projections if p.connector == "explicit" and p.plasticity is None
+                 and p.n_synapses <= SPARSE_DENSITY * p.mask.size)
+    trials = test * n_classes
+    depth = {pop.name: 1 + max((q.delay for q in net.projections if q.post == pop.name), default=0)
+             for pop in net.populations}
+    state = sum(trials * pop.size * (8 + 8 + 8 * depth[pop.name] + 1) for pop in net.populations)
+    return {"events_predicted": 3 * (train + test) * n_classes ** 2 * n_features ** 2 * L,
+            "memory_predicted_mib": (dense * 2 * (8 + 1) + sparse * (8 + 8) + state) / 2**20}
+
+
+def fit(xs, ys) -> float | None:
+    """Slope of log y against log x (the exponent of a power law)."""
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    ok = (xs > 0) & (ys > 0)
+    if ok.sum() < 2:
+        return None
+    return float(np.polyfit(np.log(xs[ok]), np.log(ys[ok]), 1)[0])
+
+
+def figure(data: dict) -> None:
+    plt = common.pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    markers = {2: "o", 10: "s", 77: "^"}
+    everything = []
+    for name, rows in data["points"].items():
+        ok = [r for r in rows if r.get("ok")]
+        everything += ok
+        for c in sorted({r["n_classes"] for r in ok}):
+            sub = sorted([r for r in ok if r["n_classes"] == c], key=lambda r: r["n_features"])
+            kw = dict(marker=markers.get(c, "o"), label=f"{name}, C = {c}")
+            axes[0].plot([r["events_predicted"] for r in sub], [r["synaptic_events"] for r in sub], **kw)
+            axes[1].plot([r["events_predicted"] for r in sub], [r["simulate_cpu_s"] for r in sub], **kw)
+            axes[2].plot([r["memory_predicted_mib"] for r in sub], [r["peak_above_baseline_mib"] for r in sub], **kw)
+    if everything:
+        lo = min(r["events_predicted"] for r in everything)
+        hi = max(r["events_predicted"] for r in everything)
+        axes[0].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
+        lo = min(r["memory_predicted_mib"] for r in everything)
+        hi = max(r["memory_predicted_mib"] for r in everything)
+        axes[2].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
+        big = max(everything, key=lambda r: r["events_predicted"])
+        xs = np.array([min(r["events_predicted"] for r in everything), big["events_predicted"]])
+        axes[1].plot(xs, big["simulate_cpu_s"] * xs / big["events_predicted"], "k:", lw=1,
+                     label="proportional (through the largest)")
+    labels = (("synaptic events predicted  3 (train+test) C^2 F^2 L", "synaptic events measured",
+               "events: measured vs the connectivity's count"),
+              ("synaptic events predicted  3 (train+test) C^2 F^2 L", "CPU seconds (training + test)",
+               "simulation cost against the connectivity's count"),
+              ("memory predicted (MiB)", "peak memory above baseline (MiB)", "memory: measured vs predicted"))
+    for ax, (xl, yl, title) in zip(axes, labels):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Traversal network, F in {{3..64}} features, C in {{2, 10, 77}} classes, L = 32 levels; "
+                 f"{data['train_per_class']} training + {data['test_per_class']} test traversals per class")
+    fig.tight_layout()
+    common.save_figure(fig, "scale")
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--backend")
+    ap.add_argument("--backends", nargs="*", help="default: every registered backend")
+    ap.add_argument("--features", nargs="*", type=int, default=list(FEATURES))
+    ap.add_argument("--classes", nargs="*", type=int, default=list(CLASSES))
+    ap.add_argument("--train", type=int, default=2, help="training traversals per class")
+    ap.add_argument("--test", type=int, default=2, help="test traversals per class")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timeout", type=float, default=1800, help="seconds per point before it is reported as such")
+    ap.add_argument("--plot-only", action="store_true", help="redraw scale.png from scale.json")
+    a = ap.parse_args(argv)
+    if a.plot_only:
+        data = json.loads((common.RESULTS / "scale.json").read_text())
+        figure(data)
+        return data
+    if a.child:
+        child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed)
+        return {}
+    names = a.backends or common.backend_names()
+    data = {"benchmark": "scale", "machine": common.machine(), "train_per_class": a.train,
+            "test_per_class": a.test, "sigma": SIGMA, "seed": a.seed,
+            "workload": "compile once; one learning run per class (train traversals back to back, 4 contacts of "
+                        "60 steps each); one batched test run (test traversals per class, 3 contacts + readout)",
+            "points": {}, "unavailable": {}, "fits": {}}
+    for name in names:
+        why = common.available(name)
+        if why:
+            data["unavailable"][name] = why
+            continue
+        rows = []
+        for c in a.classes:
+            for f in a.features:
+                pred = counts(f, c)
+                r = common.child("scale.py", "--backend", name, "--features", str(f), "--classes", str(c),
+                                 "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed),
+                                 timeout=a.timeout)
+                r.update({k: v for k, v in pred.items() if k not in r})
+                r.setdefault("n_features", f)
+                r.setdefault("n_classes", c)
+                rows.append(r)
+                msg = (f"{r['total_s']:.1f} s, {r['peak_rss_mib']:.0f} MiB" if r.get("ok") else r.get("error"))
+                print(f"scale {name} F={f} C={c}: {msg}", file=sys.stderr)
+                data["points"][name] = rows
+                common.write("scale", data)
+        ok = [r for r in rows if r.get("ok")]
+        if ok:
+            big = [r for r in ok if r["plastic_synapses"] >= 1e5]  # past the per-step overheads
+            data["fits"][name] = {
+                "exponent_cpu_vs_plastic_synapses_at_C77": fit(
+                    [r["plastic_synapses"] for r in ok if r["n_classes"] == 77],
+                    [r["simulate_cpu_s"] for r in ok if r["n_classes"] == 77]),
+                "exponent_cpu_vs_predicted_events_above_1e5_synapses": fit(
+                    [r["events_predicted"] for r in big], [r["simulate_cpu_s"] for r in big]),
+                "exponent_events_measured_vs_predicted": fit([r["events_predicted"] for r in ok],
+                                                             [r["synaptic_events"] for r in ok]),
+                "events_measured_over_predicted": [r["synaptic_events"] / r["events_predicted"] for r in ok],
+                "cpu_ns_per_event_above_1e5_synapses": [1e9 * r["simulate_cpu_s"] / r["synaptic_events"]
+                                                        for r in big],
+                "memory_measured_over_predicted": [r["peak_above_baseline_mib"] / r["memory_predicted_mib"]
+                                                   for r in ok],
+                "plastic_synapses_match_prediction": all(r["plastic_synapses"] == r["plastic_synapses_predicted"]
+                                                         for r in ok),
+            }
+        common.write("scale", data)
+    figure(data)
+    return data
+
+
+if __name__ == "__main__":
+    main()
