@@ -12,4 +12,5 @@ EXACT_WEIGHT_RTOL = 1e-9
 CONFIGS = [
     # id,      backend,  settings, level,   tolerances, scenarios
     ("numpy", "numpy", {}, "exact", {}, "all"),
+    ("lava", "lava", {"precision": "floating"}, "exact", {}, "small"),
 ]
