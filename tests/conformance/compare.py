@@ -40,6 +40,12 @@ def assert_statistical(ref, got, tol, label=""):
             d = np.abs(fr[both] - fg[both]).max()
             assert d <= tol.get("first_step", 1), f"{label} {pop!r}: first spikes differ by {d} steps"
     for name in ref.weights:
+        if "weight_mean" in tol:  # mean |difference| on existing synapses, relative to [w_min, w_max]
+            proj = ref.network.projection(name)
+            diff = np.abs(got.weights[name] - ref.weights[name])[proj.mask]
+            d = (diff.mean() if diff.size else 0.0) / max(proj.plasticity.w_max - proj.plasticity.w_min, 1e-12)
+            assert d <= tol["weight_mean"], f"{label} weights {name!r} differ by {d:.4f} of [w_min, w_max] on mean"
+            continue
         span = max(np.ptp(ref.weights[name]), 1e-12)
         d = np.abs(got.weights[name] - ref.weights[name]).max() / span
         assert d <= tol.get("weight_rtol", 0.1), f"{label} weights {name!r} differ by {d:.3f} of their range"

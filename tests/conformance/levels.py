@@ -13,4 +13,16 @@ CONFIGS = [
     # id,      backend,  settings, level,   tolerances, scenarios
     ("numpy", "numpy", {}, "exact", {}, "all"),
     ("lava", "lava", {"precision": "floating"}, "exact", {}, "small"),
+    ("lava-fixed", "lava", {"precision": "fixed"}, "exact", {}, "small"),
 ]
+
+#: id -> settings of the reference a row is compared with (default: the float reference)
+REFERENCE_SETTINGS = {
+    "lava-fixed": {"precision": "fixed"},  # the reference's Loihi 2 fixed-point mode
+}
+
+#: id -> (level, tolerances) for scenarios with a learning run, where they differ from the row's level.
+#: Lava's fixed-point learning rounds stochastically with its own random numbers (docs/backends.md).
+LEARNING_LEVELS = {
+    "lava-fixed": ("statistical", {"count": 2, "first_step": 2, "weight_mean": 0.05}),
+}

@@ -8,7 +8,7 @@ from rankorder import backends
 from rankorder.backends.numpy import BACKEND as REFERENCE
 from tests.conformance import scenarios
 from tests.conformance.compare import assert_level, run_all
-from tests.conformance.levels import CONFIGS
+from tests.conformance.levels import CONFIGS, LEARNING_LEVELS, REFERENCE_SETTINGS
 
 
 def _params():
@@ -16,7 +16,7 @@ def _params():
     for cid, name, setts, level, tol, which in CONFIGS:
         for scen in scenarios.ALL:
             marks = [] if which == "all" or scen in scenarios.SMALL else [pytest.mark.slow]
-            out.append(pytest.param(name, setts, level, tol, scen, id=f"{cid}-{scen}", marks=marks))
+            out.append(pytest.param(cid, name, setts, level, tol, scen, id=f"{cid}-{scen}", marks=marks))
     return out
 
 
@@ -27,10 +27,18 @@ def _backend(name):
         pytest.skip(str(e))
 
 
-@pytest.mark.parametrize("name, setts, level, tol, scen", _params())
-def test_scenario(name, setts, level, tol, scen):
+def _level(cid, level, tol, runs):
+    """The row's level, or its declared level for scenarios with learning."""
+    if any(r.get("learning") for r in runs) and cid in LEARNING_LEVELS:
+        return LEARNING_LEVELS[cid]
+    return level, tol
+
+
+@pytest.mark.parametrize("cid, name, setts, level, tol, scen", _params())
+def test_scenario(cid, name, setts, level, tol, scen):
     net, runs = scenarios.ALL[scen]()
-    refs = run_all(REFERENCE, {}, net, runs)
+    level, tol = _level(cid, level, tol, runs)
+    refs = run_all(REFERENCE, REFERENCE_SETTINGS.get(cid, {}), net, runs)
     gots = run_all(_backend(name), setts, net, runs)
     assert_level(level, tol, refs, gots, f"{name} {setts} {scen}")
 
@@ -40,8 +48,9 @@ def test_scenario(name, setts, level, tol, scen):
 @settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
 @given(seed=st.integers(0, 2**31 - 1), plastic=st.booleans())
 def test_random_networks(cfg, seed, plastic):
-    _, name, setts, level, tol, _ = cfg
+    cid, name, setts, level, tol, _ = cfg
     net, runs = scenarios.random_network(seed, plastic)
-    refs = run_all(REFERENCE, {}, net, runs)
+    level, tol = _level(cid, level, tol, runs)
+    refs = run_all(REFERENCE, REFERENCE_SETTINGS.get(cid, {}), net, runs)
     gots = run_all(_backend(name), setts, net, runs)
     assert_level(level, tol, refs, gots, f"{name} {setts} seed={seed}")

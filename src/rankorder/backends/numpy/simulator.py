@@ -133,6 +133,10 @@ class NumpyBackend:
     conformance = "exact"
 
     def compile(self, network: Network, **settings) -> CompiledNumpy:
+        precision = settings.pop("precision", "floating")
+        if precision != "floating":  # Loihi 2 fixed point: rankorder.backends.numpy.fixed_point
+            from rankorder.backends.numpy.fixed_point import compile_fixed
+            return compile_fixed(network, precision, **settings)
         if settings:
             raise RankorderError(f"backend 'numpy' takes no settings, got {sorted(settings)}")
         return CompiledNumpy(network)

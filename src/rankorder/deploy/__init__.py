@@ -1,0 +1,1 @@
+"""Deployment targets: turn a network (and a trained run) into hardware artifacts."""

@@ -1,0 +1,11 @@
+"""Loihi 2: quantisation to Lava's fixed-point formats, hardware limits, and the deployment bundle."""
+
+from rankorder.deploy.loihi2.quantise import Quantised, quantise
+
+__all__ = ["Quantised", "quantise", "export"]
+
+
+def export(network, out, source=None):
+    from rankorder.deploy.loihi2.bundle import export as _export
+
+    return _export(network, out, source=source)
