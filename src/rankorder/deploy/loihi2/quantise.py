@@ -157,18 +157,20 @@ def quantise(network: Network) -> Quantised:
         what = f"population {p.name!r}"
         if p.vth < 0:
             raise RankorderError(f"{what}: vth = {p.vth} < 0; Loihi 2's threshold is unsigned (17 bit)")
-        limits = [2.0 ** 20]
+        limits = {"none": 2.0 ** 20}
         if p.vth > 0:
-            limits.append(F.MAX_VTH * (1 << F.VTH_SHIFT) / p.vth)
+            limits["17-bit threshold"] = F.MAX_VTH * (1 << F.VTH_SHIFT) / p.vth
         bias_bound = max(float(np.max(np.abs(p.bias))), 2 * p.vth)
         if bias_bound > 0:
-            limits.append(F.MAX_BIAS_MANT * 2 ** F.BIAS_EXP_MAX / bias_bound)
+            limits["13-bit bias mantissa << 7"] = F.MAX_BIAS_MANT * 2 ** F.BIAS_EXP_MAX / bias_bound
         if fanin[p.name].max() > 0:
-            limits.append(F.MAX_ACT * (1 << F.ACT_SHIFT) / fanin[p.name].max())
-        scale = 2.0 ** math.floor(math.log2(min(limits)))
+            limits["weight_bits: 8-bit weights summed into 16-bit synaptic input"] = (
+                F.MAX_ACT * (1 << F.ACT_SHIFT) / fanin[p.name].max())
+        binding = min(limits, key=limits.get)
+        scale = 2.0 ** math.floor(math.log2(limits[binding]))
         if scale < 1:
-            raise RankorderError(f"{what}: parameters span too wide a range for Loihi 2's 24-bit state "
-                                 f"(voltage scale {min(limits):.3g} < 1)")
+            raise RankorderError(f"{what}: its parameters break Loihi 2's limit {binding} (largest fan-in weight sum "
+                                 f"{fanin[p.name].max():g}, vth {p.vth:g}): no integer voltage scale fits")
         du = int(np.clip(round(p.du * F.DECAY_UNITY) - 1, 0, F.DECAY_UNITY - 1))
         dv = int(np.clip(round(p.dv * F.DECAY_UNITY), 0, F.DECAY_UNITY - 1))
         vth = int(round(p.vth * scale / (1 << F.VTH_SHIFT)))
