@@ -97,6 +97,7 @@ class _Graph:
         for k, i in enumerate(net.inputs):
             out[i.name].connect(getattr(self.recorder, f"in{len(net.populations) + k}"))
         self.conns = {}
+        self.shared_static = {}  # static projections run as SharedDense: name -> (post, pre) weights
         for pr in net.projections:
             q = projs[pr.name]
             exp = {"weight_exp": q.weight_exp, "num_weight_bits": 8} if fixed else {}
@@ -105,9 +106,13 @@ class _Graph:
                                         w_hi=q.w_hi, key=pr.name, dir=self.dir, delay=pr.delay,
                                         learning_rule=owner.rule(pr), name=pr.name, **exp)
                 self.lif[pr.post].s_out.connect(c.s_in_bap)
-            elif pr.plasticity is not None:
+            elif pr.plasticity is not None or pr.delay > 1:
+                # batched copies: one (post, pre) matrix for every copy (the current plastic weights, or a
+                # static delayed projection, where DelayDense on a block-diagonal matrix costs B^2 per delay)
                 c = SharedDense(pre=net.size(pr.pre), post=net.size(pr.post), copies=B, key=pr.name, dir=self.dir,
                                 delay=pr.delay, weight_exp=q.weight_exp, name=pr.name)
+                if pr.plasticity is None:
+                    self.shared_static[pr.name] = q.weights.T.copy()
             else:
                 w = np.kron(np.eye(B, dtype=q.weights.dtype), q.weights.T)
                 if pr.delay == 1:
@@ -144,6 +149,8 @@ class _Graph:
             data[f"w:{name}"] = w
             data[f"learn:{name}"] = np.bool_(learn.get(name, False))
             data[f"history:{name}"] = np.bool_(history)
+        for name, w in self.shared_static.items():
+            data[f"w:{name}"] = w
         path = os.path.join(self.dir, f"run_{start}.npz")
         tmp = path + ".tmp.npz"
         np.savez(tmp, **data)
