@@ -9,7 +9,8 @@ takes its part (stimulus, biases, weights, learning switch, the step ``t0``
 that becomes ``k = 0``). The first ``t0 - T + 1`` steps of a run flush spikes
 still in flight from the previous run: populations stay silent and at rest
 and ignore their input, so each run starts from rest without a ``Var.set``
-of large arrays (each element of a ``Var.get``/``set`` costs ~20 us here).
+of large arrays (``Var.get``/``set`` cost tens of microseconds per element;
+``benchmarks/lava_backend.py``).
 
 - :class:`RankLIF`: Lava's ``LIF`` process with LIFReset's periodic reset and
   LIFRefractory's refractory period on the run's own step count, floating
