@@ -16,6 +16,7 @@ from rankorder.errors import RankorderError
 
 TARGETS = {
     # target: module (each exposes export(network, out, source=path))
+    "nir": "rankorder.deploy.nir",
 }
 
 

@@ -1,0 +1,1 @@
+"""Deployment targets: turn a (trained) network into artifacts (``rankorder export --target``)."""

@@ -1,0 +1,94 @@
+"""NIR export/import: round trip of a trained traversal network, refusals, the CLI."""
+
+import numpy as np
+import pytest
+
+nir = pytest.importorskip("nir")
+
+from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
+from rankorder.deploy import nir as dnir  # noqa: E402
+from rankorder.errors import RankorderError  # noqa: E402
+from rankorder.experiments.network import train_and_test  # noqa: E402
+from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
+from rankorder.model import traversal_network  # noqa: E402
+from rankorder.model.traversal import test_stimulus as make_test_stimulus  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def trained():
+    rng = np.random.default_rng(3)
+    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 10, rng, "feature")
+    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, 20, rng, "feature")
+    net = traversal_network(3, 2)
+    compiled = REFERENCE.compile(net)
+    result = train_and_test(compiled, train_x, train_y, test_x)
+    return net.with_weights(compiled.weights), test_x, result.decisions()
+
+
+def test_round_trip_reproduces_trained_decisions(trained, tmp_path):
+    net, test_x, decisions = trained
+    path = dnir.export(net, tmp_path)
+    back = dnir.load(path)
+    assert back == net
+    stim, steps = make_test_stimulus(back, test_x)
+    got = REFERENCE.compile(back).run(steps, stim).decisions()
+    np.testing.assert_array_equal(got, decisions)
+    assert len(set(decisions.tolist())) == 2  # both classes decided: the comparison is not vacuous
+
+
+def test_graph_is_plain_nir(trained):
+    net, _, _ = trained
+    g = dnir.to_graph(net)
+    w = g.nodes["order_0"].weight
+    assert w.shape == (net.size("detect_0"), net.size("previous"))  # NIR's (post, pre)
+    np.testing.assert_array_equal(w, net.projection("order_0").weights.T)
+    assert np.all(g.nodes["cancel_0"].weight <= 0) and g.nodes["cancel_0"].weight.min() < 0
+    assert isinstance(g.nodes["replay.delay"], nir.Delay)
+    assert np.allclose(g.nodes["replay.delay"].delay, (net.projection("replay").delay - 1) * net.dt)
+
+
+def test_foreign_graph_without_metadata(tmp_path):
+    g = nir.NIRGraph(nodes={"in": nir.Input(input_type={"input": np.array([2])}),
+                            "w": nir.Linear(weight=np.array([[0.5, 0.0], [0.25, 1.0]])),
+                            "lif": nir.CubaLIF(tau_syn=np.full(2, 0.005), tau_mem=np.full(2, 0.02), r=np.ones(2),
+                                               v_leak=np.zeros(2), v_threshold=np.ones(2), v_reset=np.zeros(2)),
+                            "out": nir.Output(output_type={"output": np.array([2])})},
+                     edges=[("in", "w"), ("w", "lif"), ("lif", "out")])
+    net = dnir.from_graph(g, dt=0.001)
+    p = net.population("lif")
+    assert p.du == pytest.approx(1 - np.exp(-0.2)) and p.dv == pytest.approx(1 - np.exp(-0.05))
+    pr = net.projection("w")
+    assert pr.connector == "explicit" and pr.mask.tolist() == [[True, True], [False, True]]
+
+
+def test_unsupported_node_is_refused_by_name():
+    g = nir.NIRGraph(nodes={"in": nir.Input(input_type={"input": np.array([2])}),
+                            "conv": nir.Scale(scale=np.ones(2)),
+                            "out": nir.Output(output_type={"output": np.array([2])})},
+                     edges=[("in", "conv"), ("conv", "out")])
+    with pytest.raises(RankorderError, match="'conv' is a Scale"):
+        dnir.from_graph(g)
+
+
+def test_cli_export_then_import(trained, tmp_path):
+    import subprocess
+    import sys
+
+    from rankorder.model import load, save
+
+    net, _, _ = trained
+    save(net, tmp_path / "net.json")
+    import os
+    from pathlib import Path
+
+    import rankorder
+
+    env = {**os.environ, "PYTHONPATH": str(Path(rankorder.__file__).parents[1])}
+    run = lambda *a: subprocess.run([sys.executable, "-m", "rankorder", *a], capture_output=True, text=True, env=env)
+    p = run("export", "--target", "nir", str(tmp_path / "net.json"), "--out", str(tmp_path / "x"))
+    assert p.returncode == 0, p.stderr
+    p = run("import", "nir", str(tmp_path / "x" / "network.nir"), "--out", str(tmp_path / "back.json"))
+    assert p.returncode == 0, p.stderr
+    assert load(tmp_path / "back.json") == net
+    p = run("import", "nir", str(tmp_path / "missing.nir"))
+    assert p.returncode == 2 and "no such NIR file" in p.stderr
