@@ -17,6 +17,7 @@ from rankorder.errors import RankorderError
 TARGETS = {
     # target: module (each exposes export(network, out, source=path))
     "nir": "rankorder.deploy.nir",
+    "spinnaker": "rankorder.deploy.spinnaker",
 }
 
 

@@ -1,0 +1,277 @@
+"""PyNN 0.13 backend: a Network as SpikeSourceArray inputs, IF_curr_exp populations and Projections.
+
+Simulators: ``pyNN.nest`` (NEST 3) and ``pyNN.brian2`` (Brian2's numpy target).
+Each ``run`` builds the PyNN network once (``sim.setup`` .. ``sim.end``) with
+the current weights, plastic projections as ``STDPMechanism(SpikePairRule,
+AdditiveWeightDependence)`` when learning is on and as static synapses when
+off, runs it, and reads spikes and weights back through neo.
+
+Time: the grid is ``dt``. Trials run one after another in one simulation, in
+windows of ``steps + gap`` steps; at each window's start every population's
+``V`` is cleared (Brian2 also clears its synaptic currents; NEST cannot, see
+``_check``), and during the gap every population is held far below threshold
+so that nothing leaks into the next trial. Scheduled resets
+(``reset_interval``) clear ``V`` of swapped populations (translation.py).
+On NEST these are pauses of the simulation; on Brian2 a network operation.
+An input spike at step k is emitted at ``(k + T0) dt``; a LIF spike at PyNN
+time t is reported at step ``round(t / dt) - T0 - 1`` (the input's offset,
+and one step for the neuron's own lag; deeper populations lag one more step
+per neuron on the way, see docs/backends.md).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import io
+import os
+from typing import Mapping
+
+import numpy as np
+
+from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.pynn import translation as tr
+from rankorder.errors import BackendUnavailable, RankorderError
+from rankorder.model import Network, check_stimulus
+
+SIMULATORS = {"nest": "nest", "brian2": "brian2"}  # --simulator -> package needed
+SILENT_V = -1e9  # mV: held there during the inter-trial gap
+T0 = 2  # an input spike at step k is emitted at (k + T0) dt (pyNN.nest needs times > min_delay)
+
+
+def _import(simulator: str):
+    if simulator not in SIMULATORS:
+        raise RankorderError(f"backend 'pynn': simulator must be one of {sorted(SIMULATORS)}, got {simulator!r}")
+    if importlib.util.find_spec(SIMULATORS[simulator]) is None:
+        raise BackendUnavailable(f"backend 'pynn' with simulator {simulator!r} needs the package "
+                                 f"{SIMULATORS[simulator]!r}: pip install "
+                                 f"{'nest-simulator' if simulator == 'nest' else 'brian2'}")
+    if simulator == "nest":
+        os.environ.setdefault("PYNEST_QUIET", "1")
+        with contextlib.redirect_stdout(io.StringIO()):
+            sim = importlib.import_module("pyNN.nest")
+        return sim
+    import brian2
+
+    brian2.BrianLogger.log_level_warn()
+    return importlib.import_module("pyNN.brian2")
+
+
+class CompiledPyNN:
+    def __init__(self, network: Network, simulator: str):
+        self.network = network
+        self.simulator = simulator
+        self.sim = _import(simulator)
+        self.dt_ms = network.dt * 1e3
+        self.cells = {p.name: tr.cell(p, self.dt_ms) for p in network.populations}
+        self._w = {p.name: np.array(p.weights, float) for p in network.plastic}
+        self._check()
+
+    def _check(self) -> None:
+        for p in self.network.populations:
+            c = self.cells[p.name]
+            if p.reset_interval and not (c.swapped or p.du >= 1.0) and self.simulator == "nest":
+                raise RankorderError(f"backend 'pynn': population {p.name!r} has reset_interval with du = {p.du} and "
+                                     f"dv = {p.dv}; NEST can clear its voltage only, so it needs du = 1 or dv = 1 (or use --simulator brian2)")
+        for pr in self.network.plastic:
+            if pr.plasticity.w_min != 0.0 and self.simulator == "nest":
+                raise RankorderError(f"backend 'pynn' on NEST: projection {pr.name!r} has STDP w_min = "
+                                     f"{pr.plasticity.w_min}; NEST's stdp_synapse bounds weights at 0")
+
+    # weights ------------------------------------------------------------------------------------------
+    @property
+    def weights(self) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self._w.items()}
+
+    def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
+        for name, w in weights.items():
+            if name not in self._w:
+                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
+            w = np.asarray(w, dtype=float)
+            if w.shape != self._w[name].shape:
+                raise RankorderError(f"set_weights: {name!r} needs shape {self._w[name].shape}, got {w.shape}")
+            self._w[name] = w * self.network.projection(name).mask
+
+    # run ----------------------------------------------------------------------------------------------
+    def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
+            learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
+            record_weights: bool = False) -> Result:
+        net, sim, dt = self.network, self.sim, self.dt_ms
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
+        # record_weights: PyNN gives no per-step weights; weight_history stays None (docs/semantics.md: optional)
+        rasters, trials = check_stimulus(net, stimulus, steps)
+        learn = learning_switches(net, learning)
+        if any(learn.values()) and trials != 1:
+            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
+        biases = run_biases(net, bias, trials)
+        for name, b in biases.items():
+            if trials > 1 and np.ptp(b, axis=0).max(initial=0) > 0:
+                raise RankorderError(f"backend 'pynn': bias for {name!r} differs between trials; give one (size,) "
+                                     f"bias per run")
+        if trials > 1 and self.simulator == "nest":
+            for p in net.populations:
+                if p.du <= 0.0 and not self.cells[p.name].swapped:
+                    raise RankorderError(f"backend 'pynn' on NEST: population {p.name!r} has du = 0 (a current that "
+                                         f"never decays) and NEST cannot clear it between trials; run one trial "
+                                         f"per run")
+        max_delay = max((pr.delay for pr in net.projections), default=1)
+        gap = (max_delay + 1) * (len(net.populations) + 1) + 4
+        window = steps + gap
+        for p in net.populations:
+            if p.reset_interval:
+                window = -(-window // p.reset_interval) * p.reset_interval
+        total = trials * window + T0 + 1
+
+        from pyNN.parameters import Sequence
+
+        self._setup()
+        pops = {}
+        for p in net.populations:
+            c = self.cells[p.name]
+            pp = sim.Population(p.size, sim.IF_curr_exp(**c.params(biases[p.name][0])), label=p.name)
+            pp.initialize(v=0.0)
+            pp.record("spikes")
+            pops[p.name] = pp
+        for inp in net.inputs:
+            r = rasters[inp.name]
+            b, k, i = np.nonzero(r)
+            times = (b * window + k + T0) * dt
+            size = max(inp.size, 2)  # pyNN.brian2 cannot build a one-neuron SpikeSourceArray: pad with a silent one
+            trains = np.empty(size, dtype=object)
+            for n in range(size):
+                trains[n] = Sequence(np.sort(times[i == n]))
+            pops[inp.name] = sim.Population(size, sim.SpikeSourceArray(spike_times=trains), label=inp.name)
+        projs = {}
+        for pr in net.projections:
+            c = self.cells[pr.post]
+            w = self._w.get(pr.name, pr.weights)
+            ii, jj = np.nonzero(pr.mask)
+            sign = 1.0 if pr.sign == "excitatory" else -1.0  # PyNN: current-based inhibitory weights are negative
+            conn = np.column_stack([ii, jj, sign * w[ii, jj] * c.w_scale, np.full(ii.size, pr.delay * dt)])
+            receptor = "excitatory" if pr.sign == "excitatory" else "inhibitory"
+            if pr.plasticity is not None and learn[pr.name]:
+                s = tr.stdp_params(pr.plasticity, c.w_scale)
+                syn = sim.STDPMechanism(
+                    timing_dependence=sim.SpikePairRule(tau_plus=s["tau_plus"], tau_minus=s["tau_minus"],
+                                                        A_plus=s["A_plus"], A_minus=s["A_minus"]),
+                    weight_dependence=sim.AdditiveWeightDependence(w_min=s["w_min"], w_max=s["w_max"]),
+                    weight=0.0, delay=pr.delay * dt,
+                    dendritic_delay_fraction=1.0 if self.simulator == "nest" else 0.0)
+            else:
+                syn = sim.StaticSynapse(weight=0.0, delay=pr.delay * dt)
+            projs[pr.name] = sim.Projection(pops[pr.pre], pops[pr.post],
+                                            sim.FromListConnector(conn, column_names=["weight", "delay"]), syn,
+                                            receptor_type=receptor, label=pr.name)
+        events = self._schedule(steps, trials, window, gap)
+        self._simulate(pops, events, total * dt)
+
+        spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
+        for p in net.populations:
+            spikes[p.name] = self._spikes(pops[p.name], p.size, steps, trials, window)
+        for name, on in learn.items():
+            pr = net.projection(name)
+            if on:
+                w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
+                w = np.nan_to_num(w, nan=0.0) / self.cells[pr.post].w_scale
+                self._w[name] = np.clip(w, pr.plasticity.w_min, pr.plasticity.w_max) * pr.mask
+        self._end()
+        return Result(net, steps, trials, spikes, self.weights, None, backend="pynn",
+                      settings={"simulator": self.simulator})
+
+    # pieces -------------------------------------------------------------------------------------------
+    def _setup(self) -> None:
+        sim, dt = self.sim, self.dt_ms
+        if self.simulator == "nest":
+            with contextlib.redirect_stdout(io.StringIO()):
+                sim.setup(timestep=dt, min_delay=dt, max_delay=max(dt * 1000, 10 * dt), verbosity="error",
+                          spike_precision="on_grid")
+        else:
+            import brian2
+
+            brian2.prefs.codegen.target = "numpy"
+            brian2.defaultclock.dt = dt * brian2.ms
+            sim.setup(timestep=dt, min_delay=dt, max_delay=max(dt * 1000, 10 * dt))
+
+    def _end(self) -> None:
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.sim.end()
+
+    def _schedule(self, steps: int, trials: int, window: int, gap: int) -> dict[int, list[tuple[str, str]]]:
+        """Grid step n -> [(population, 'zero' | 'silence')], applied to the state at time n dt."""
+        events: dict[int, list[tuple[str, str]]] = {}
+        silence_at = steps + T0 + 1 + (gap - 4) // 2  # after in-flight spikes of the last steps have landed
+        for b in range(trials):
+            o = b * window
+            for p in self.network.populations:
+                if b > 0:
+                    events.setdefault(o + T0, []).append((p.name, "zero"))
+                if trials > 1 and b < trials - 1:
+                    events.setdefault(o + silence_at, []).append((p.name, "silence"))
+                if p.reset_interval:
+                    for k in range(p.reset_offset or p.reset_interval, steps, p.reset_interval):
+                        events.setdefault(o + k + T0, []).append((p.name, "zero"))
+        return events
+
+    def _simulate(self, pops, events, t_stop: float) -> None:
+        sim, dt = self.sim, self.dt_ms
+
+        def apply(actions):
+            for name, what in actions:
+                v = 0.0 if what == "zero" else SILENT_V
+                if self.simulator == "nest":
+                    pops[name].node_collection.V_m = v
+                else:
+                    g = pops[name].brian2_group
+                    g.v_[:] = v * 1e-3
+                    if what == "zero":
+                        g.ie_[:] = 0.0
+                        g.ii_[:] = 0.0
+
+        if self.simulator == "nest":
+            with contextlib.redirect_stdout(io.StringIO()):
+                for n in sorted(events):
+                    sim.run_until(n * dt)
+                    apply(events[n])
+                sim.run_until(t_stop)
+        else:
+            import brian2
+
+            from pyNN.brian2 import simulator as b2sim
+
+            def op(t):
+                n = int(round(float(t / brian2.ms) / dt))
+                if n in events:
+                    apply(events[n])
+
+            b2sim.state.network.add(brian2.NetworkOperation(op, when="start", clock=b2sim.state.network.clock))
+            sim.run_until(t_stop)
+
+    def _spikes(self, pop, size: int, steps: int, trials: int, window: int) -> np.ndarray:
+        seg = pop.get_data("spikes", gather=True).segments[0]
+        rows = []
+        for st in seg.spiketrains:
+            i = int(st.annotations["source_index"])
+            n = np.rint(np.asarray(st.rescale("ms").magnitude) / self.dt_ms).astype(np.int64) - T0 - 1
+            b, k = np.divmod(n, window)
+            keep = (k >= 0) & (k < steps) & (b >= 0) & (b < trials)
+            rows.append(np.column_stack([b[keep], k[keep], np.full(int(keep.sum()), i)]))
+        if not rows:
+            return np.zeros((0, 3), dtype=np.int64)
+        out = np.concatenate(rows).astype(np.int64)
+        raster = np.zeros((trials, steps, size), dtype=bool)
+        raster[out[:, 0], out[:, 1], out[:, 2]] = True
+        return spikes_from_raster(raster)
+
+
+class PyNNBackend:
+    name = "pynn"
+    conformance = "statistical"
+
+    def compile(self, network: Network, simulator: str = "nest", **settings) -> CompiledPyNN:
+        if settings:
+            raise RankorderError(f"backend 'pynn' takes the setting 'simulator' only, got {sorted(settings)}")
+        return CompiledPyNN(network, simulator)
+
+
+BACKEND = PyNNBackend()

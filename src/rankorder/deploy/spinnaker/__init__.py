@@ -1,0 +1,167 @@
+"""``rankorder export --target spinnaker``: a standalone sPyNNaker bundle, mapped on a virtual board.
+
+Writes to OUT/:
+
+- ``run_spinnaker.py`` (``import pyNN.spiNNaker as sim``) and ``data/network.json``
+  (IF_curr_exp parameters and from-list connections, translated by the PyNN
+  backend's one table, rankorder.backends.pynn.translation), ``data/stimulus.json``
+  (example trials: for a traversal network, one noise-free traversal per class);
+- ``mapping.json`` and ``mapping.md``: sPyNNaker's own mapping of the network on a
+  virtual SpiNNaker 1 board (placements, routing tables, per-core SDRAM), run
+  in a subprocess whose HOME is a temporary directory holding the config
+  (never the user's), plus the raw reports under ``reports/``;
+- ``spinnaker2.json``: a per-PE resource estimate for SpiNNaker 2 (its software
+  stack imports the NIR graph: ``rankorder export --target nir``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from rankorder import io
+from rankorder.backends.pynn import translation as tr
+from rankorder.deploy.spinnaker import limits, reports
+from rankorder.errors import BackendUnavailable, RankorderError
+from rankorder.model import Network, SpikeInput
+
+SCRIPT = "run_spinnaker.py"
+T0 = 2  # an input spike at step k is emitted at (k + T0) dt, as in the PyNN backend
+CONFIG = """[Machine]
+virtual_board = True
+version = 5
+
+[Mode]
+mode = Debug
+
+[Reports]
+write_network_graph = False
+"""
+
+
+def network_data(net: Network) -> dict:
+    """The network as IF_curr_exp populations and from-list projections (frozen weights)."""
+    dt = net.dt * 1e3
+    cells = {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations}
+    pops = []
+    for p in net.populations:
+        params = cells[p.name].params(p.bias)
+        pops.append({"name": p.name, "size": p.size,
+                     "params": {k: (np.asarray(v).tolist() if np.ndim(v) else float(v)) for k, v in params.items()}})
+    projs = []
+    for pr in net.projections:
+        ii, jj = np.nonzero(pr.mask)
+        sign = 1.0 if pr.sign == "excitatory" else -1.0
+        w = sign * pr.weights[ii, jj] * cells[pr.post].w_scale
+        conns = np.column_stack([ii, jj, w, np.full(ii.size, pr.delay * dt)])
+        d = {"name": pr.name, "pre": pr.pre, "post": pr.post, "receptor": "excitatory" if sign > 0 else "inhibitory",
+             "connections": [[int(a), int(b), float(c), float(e)] for a, b, c, e in conns]}
+        if pr.plasticity is not None:
+            s = pr.plasticity
+            d["frozen_stdp"] = {"A_plus": s.A_plus, "A_minus": s.A_minus, "tau_plus": s.tau_plus,
+                                "tau_minus": s.tau_minus, "w_min": s.w_min, "w_max": s.w_max}
+        projs.append(d)
+    out = {"format": "rankorder-spinnaker", "name": net.name, "dt_ms": dt, "t0": T0, "profile": tr.PROFILES["spinnaker"],
+           "populations": pops,
+           "inputs": [{"name": i.name, "size": i.size} for i in net.inputs], "projections": projs,
+           "resets": [{"population": p.name, "interval": p.reset_interval, "offset": p.reset_offset}
+                      for p in net.populations if p.reset_interval],
+           "readout": None}
+    if net.readout is not None:
+        out["readout"] = {"population": net.readout.population, "rule": net.readout.rule}
+    return out
+
+
+def example_stimulus(net: Network) -> dict:
+    """Example trials: one noise-free traversal per class for a traversal network, else the inputs' own spikes."""
+    dt = net.dt * 1e3
+    meta = dict(net.metadata)
+    if meta.get("builder") == "traversal_network":
+        from rankorder.experiments.objects import TRAVERSAL_OBJECTS
+        from rankorder.model.traversal import params_of, test_stimulus
+
+        p = params_of(net)
+        objs = TRAVERSAL_OBJECTS[: p.n_classes]
+        x = np.stack([o.features() for o in objs])
+        if x.shape[1:] != (p.contacts, p.n_features):
+            raise RankorderError(f"spinnaker export: example traversals have shape {x.shape[1:]}, the network "
+                                 f"needs ({p.contacts}, {p.n_features})")
+        stim, steps = test_stimulus(net, x)
+        labels = [o.name for o in objs]
+    else:
+        steps = 1
+        for i in net.inputs:
+            if isinstance(i, SpikeInput) and i.spike_times:
+                steps = max(steps, max((net.step_of(t) for r in i.spike_times for t in r), default=0) + 1)
+        steps += max((pr.delay for pr in net.projections), default=1) + 10
+        from rankorder.model.stimulus import default_raster
+
+        stim = {i.name: default_raster(i, net.dt, steps, 1) for i in net.inputs}
+        labels = ["inputs' own spike times"]
+    trials = []
+    for b, label in enumerate(labels):
+        times = {}
+        for name, r in stim.items():
+            times[name] = [((np.nonzero(r[b, :, n])[0] + T0) * dt).tolist() for n in range(r.shape[2])]
+        trials.append({"label": label, "spike_times": times})
+    return {"steps": int(steps), "trials": trials}
+
+
+def write_bundle(net: Network, out: Path) -> None:
+    io.write_json(out / "data" / "network.json", network_data(net))
+    io.write_json(out / "data" / "stimulus.json", example_stimulus(net))
+    io.write_text(out / SCRIPT, (Path(__file__).parent / "script.py").read_text(encoding="utf-8"))
+
+
+def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
+    """Run the bundle's script with --map-only under sPyNNaker in a temporary HOME; returns the run's report dir."""
+    if importlib.util.find_spec("spynnaker") is None:
+        raise BackendUnavailable("the spinnaker export maps with sPyNNaker: pip install spynnaker")
+    tmp = Path(tempfile.mkdtemp(prefix="rankorder-spinnaker-"))
+    home = tmp / "home"
+    home.mkdir()
+    (home / ".spynnaker.cfg").write_text(CONFIG)
+    work = tmp / "work"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONSTARTUP",)}
+    env.update(HOME=str(home), MPLCONFIGDIR=str(home / "mpl"), XDG_CONFIG_HOME=str(home / ".config"),
+               XDG_CACHE_HOME=str(home / ".cache"))
+    p = subprocess.run([sys.executable, str(out / SCRIPT), "--map-only"], cwd=work, env=env, capture_output=True,
+                       text=True, timeout=timeout)
+    io.write_text(out / "reports" / "spynnaker.log", p.stdout + p.stderr)
+    if p.returncode != 0:
+        tail = (p.stderr or p.stdout).strip().splitlines()[-1:] or ["(no output)"]
+        raise RankorderError(f"sPyNNaker could not map the network on a virtual board: {tail[0]} "
+                             f"(log: {out / 'reports' / 'spynnaker.log'})")
+    runs = sorted(work.glob("reports/*/run_1"))
+    if not runs:
+        raise RankorderError(f"sPyNNaker mapped the network but wrote no reports (log: {out / 'reports'})")
+    dest = out / "reports" / "run_1"
+    if dest.exists():
+        shutil.rmtree(dest)
+    shutil.copytree(runs[-1], dest, ignore=shutil.ignore_patterns("data_spec_text_files", "*.sqlite3"))
+    shutil.rmtree(tmp, ignore_errors=True)
+    return dest
+
+
+def export(network: Network, out: str | Path, source=None, map_board: bool = True) -> Path:
+    out = Path(out)
+    estimate = limits.spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
+    limits.check_spinnaker1(network)
+    write_bundle(network, out)
+    io.write_json(out / "spinnaker2.json", estimate)
+    summary = {"network": network.name, "source": str(source) if source is not None else None,
+               "script": SCRIPT, "spinnaker2": estimate["total"]}
+    if map_board:
+        rep = map_on_virtual_board(out)
+        summary["spinnaker1_virtual_board"] = reports.summarise(rep, network)
+    io.write_json(out / "mapping.json", summary)
+    io.write_text(out / "mapping.md", reports.markdown(summary, estimate))
+    return out / "mapping.json"
