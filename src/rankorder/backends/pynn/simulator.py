@@ -216,28 +216,47 @@ class CompiledPyNN:
     def _simulate(self, pops, events, t_stop: float) -> None:
         sim, dt = self.sim, self.dt_ms
 
-        def apply(actions):
-            for name, what in actions:
-                v = 0.0 if what == "zero" else SILENT_V
-                if self.simulator == "nest":
-                    pops[name].node_collection.V_m = v
-                else:
-                    g = pops[name].brian2_group
-                    g.v_[:] = v * 1e-3
-                    if what == "zero":
-                        g.ie_[:] = 0.0
-                        g.ii_[:] = 0.0
-
         if self.simulator == "nest":
+            import nest
+
+            groups: dict[tuple, object] = {}
+
+            def nodes(names):  # one NodeCollection per set of populations, built once
+                key = tuple(sorted(names))
+                if key not in groups:
+                    nc = pops[key[0]].node_collection
+                    for name in key[1:]:
+                        nc = nc + pops[name].node_collection
+                    groups[key] = nc
+                return groups[key]
+
             with contextlib.redirect_stdout(io.StringIO()):
+                sim.run(dt)  # PyNN's first run connects recorders and runs one min_delay more: kernel at 2 dt
+                now = 2
+                # later steps go to NEST directly: PyNN's run_until asks the kernel its status several times a call
                 for n in sorted(events):
-                    sim.run_until(n * dt)
-                    apply(events[n])
-                sim.run_until(t_stop)
+                    if n > now:
+                        nest.Simulate((n - now) * dt)
+                        now = n
+                    for what, v in (("zero", 0.0), ("silence", SILENT_V)):
+                        names = [name for name, w in events[n] if w == what]
+                        if names:
+                            nodes(names).V_m = v
+                end = int(round(t_stop / dt))
+                if end > now:
+                    nest.Simulate((end - now) * dt)
         else:
             import brian2
 
             from pyNN.brian2 import simulator as b2sim
+
+            def apply(actions):
+                for name, what in actions:
+                    g = pops[name].brian2_group
+                    g.v_[:] = (0.0 if what == "zero" else SILENT_V) * 1e-3
+                    if what == "zero":
+                        g.ie_[:] = 0.0
+                        g.ii_[:] = 0.0
 
             def op(t):
                 n = int(round(float(t / brian2.ms) / dt))

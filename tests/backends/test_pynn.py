@@ -1,0 +1,99 @@
+"""The PyNN backend: its translation table, its errors, and the traversal network's decisions on NEST and Brian2."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rankorder import backends
+from rankorder.backends.numpy import BACKEND as REFERENCE
+from rankorder.backends.pynn import translation as tr
+from rankorder.errors import RankorderError
+from rankorder.model import LIF, Network, Projection, SpikeInput
+from tests.conformance import scenarios
+from tests.conformance.levels import PYNN_TOLERANCES
+
+
+@pytest.mark.parametrize("du, dv", [(0.5, 0.2), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.3, 0.1), (0.0, 0.5)])
+def test_translation_is_the_reference_one_step_later(du, dv):
+    """iaf_psc_exp's exact propagators with the table's scales reproduce the reference's linear LIF, one step late."""
+    c = tr.cell(LIF("p", 1, du=du, dv=dv, vth=1e9), 1.0)
+    p11, p22 = math.exp(-1.0 / c.tau_syn), math.exp(-1.0 / c.tau_m)
+    p21, p20 = tr.p21(c.tau_m, c.tau_syn, 1.0), tr.p20(c.tau_m, 1.0)
+    rng = np.random.default_rng(1)
+    a, bias = rng.uniform(0, 1, 40) * (rng.random(40) < 0.3), 0.05
+    u = v = 0.0
+    V = I = 0.0
+    for k in range(40):
+        u = u * (1 - du) + a[k]
+        v = v * (1 - dv) + u + bias                           # reference, step k
+        I = p11 * I + a[k] * c.w_scale                        # I(t_k): this step's arrivals
+        V = p22 * V + p21 * I + p20 * bias * c.i_scale        # V(t_k+1): one step later
+        assert V == pytest.approx(v, rel=1e-6, abs=1e-6)
+
+
+def _backend():
+    try:
+        return backends.get("pynn")
+    except backends.BackendUnavailable as e:
+        pytest.skip(str(e))
+
+
+def test_unknown_simulator_is_refused():
+    with pytest.raises(RankorderError, match="simulator must be one of"):
+        _backend().compile(scenarios.single_lif()[0], simulator="neuron")
+
+
+def test_unresettable_population_is_refused_on_nest():
+    net = Network((LIF("z", 2, du=0.0, dv=0.5, vth=3.0, reset_interval=7),), (SpikeInput("in", 2),),
+                  (Projection("p", "in", "z", "one_to_one", 0.5),))
+    with pytest.raises(RankorderError, match="population 'z' has reset_interval"):
+        _backend().compile(net, simulator="nest")
+
+
+def test_per_trial_bias_is_refused():
+    net, runs = scenarios.single_lif()
+    stim = np.repeat(runs[0]["stimulus"]["in"], 2, axis=0)
+    with pytest.raises(RankorderError, match="differs between trials"):
+        _backend().compile(net, simulator="nest").run(30, {"in": stim}, bias={"n": np.array([[0.0], [0.1]])})
+
+
+def test_single_layer_spikes_equal_reference_on_nest():
+    net, runs = scenarios.single_lif()
+    ref = REFERENCE.compile(net).run(**runs[0])
+    got = _backend().compile(net, simulator="nest").run(**runs[0])
+    assert got.spike_set() == ref.spike_set() and len(ref.spikes["n"]) > 0
+
+
+@pytest.fixture(scope="module")
+def traversal_runs():
+    """A traversal network, one learning run per class (10 traversals), then 20 test trials per class."""
+    from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+    from rankorder.model import traversal_network
+    from rankorder.model.traversal import teacher_bias, test_stimulus, training_stimulus
+
+    rng = np.random.default_rng(5)
+    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 10, rng, "feature")
+    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, 20, rng, "feature")
+    net = traversal_network(3, 2)
+    runs = []
+    for c in range(2):
+        stim, steps = training_stimulus(net, train_x[train_y == c])
+        runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=teacher_bias(net, c)))
+    stim, steps = test_stimulus(net, test_x)
+    runs.append(dict(steps=steps, stimulus=stim))
+    compiled = REFERENCE.compile(net)
+    return net, runs, [compiled.run(**r) for r in runs]
+
+
+@pytest.mark.parametrize("simulator", ["nest", pytest.param("brian2", marks=pytest.mark.slow)])
+def test_traversal_decisions_match_reference(simulator, traversal_runs):
+    """Training runs with STDP on, then a batch of test trials run one after another in one simulation."""
+    net, runs, refs = traversal_runs
+    compiled = _backend().compile(net, simulator=simulator)
+    gots = [compiled.run(**r) for r in runs]
+    ref, got = refs[-1].decisions(), gots[-1].decisions()
+    assert len(set(ref.tolist())) == 2  # both classes decided: the comparison is not vacuous
+    assert np.mean(ref == got) >= PYNN_TOLERANCES["decisions"]
+    for name in refs[-1].weights:  # learning happened on the PyNN side
+        assert not np.allclose(gots[-1].weights[name], net.projection(name).weights)

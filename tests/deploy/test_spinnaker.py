@@ -1,0 +1,52 @@
+"""SpiNNaker bundle: data from the translation table, SpiNNaker 2 estimate and limits, sPyNNaker's virtual-board mapping."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rankorder.deploy import spinnaker
+from rankorder.deploy.spinnaker import limits
+from rankorder.errors import RankorderError
+from rankorder.model import LIF, Network, Projection, SpikeInput, traversal_network
+
+
+def test_bundle_data_translates_every_synapse(tmp_path):
+    net = traversal_network(3, 2)
+    spinnaker.write_bundle(net, tmp_path)
+    data = json.loads((tmp_path / "data" / "network.json").read_text())
+    by_name = {p["name"]: p for p in data["projections"]}
+    for pr in net.projections:
+        conns = np.asarray(by_name[pr.name]["connections"])
+        assert len(conns) == pr.n_synapses
+        assert np.all(conns[:, 3] == pr.delay * net.dt * 1e3)
+        assert np.all(np.sign(conns[:, 2]) == (1 if pr.sign == "excitatory" else -1))
+    assert {r["population"] for r in data["resets"]} == {"detect_0", "detect_1"}
+    stim = json.loads((tmp_path / "data" / "stimulus.json").read_text())
+    assert len(stim["trials"]) == 2 and stim["steps"] > 0
+    compile(( tmp_path / "run_spinnaker.py").read_text(), "run_spinnaker.py", "exec")
+
+
+def test_spinnaker2_splits_a_large_population_and_refuses_an_unsplittable_neuron():
+    big = Network((LIF("p", 600, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 10),),
+                  (Projection("w", "in", "p", "all_to_all", 0.1),))
+    est = limits.spinnaker2_estimate(big)
+    row = est["populations"][0]
+    assert row["pes"] == 3 and row["split"] and est["total"]["split"] == ["p"]  # 250 neurons per PE
+    wide = Network((LIF("q", 1, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 30000),),
+                   (Projection("w", "in", "q", "all_to_all", 0.1),))
+    with pytest.raises(RankorderError, match="population 'q' has 30000 incoming synapses"):
+        limits.spinnaker2_estimate(wide)
+
+
+def test_virtual_board_mapping(tmp_path):
+    pytest.importorskip("spynnaker")
+    net = traversal_network(3, 2, levels=4)
+    summary = json.loads(spinnaker.export(net, tmp_path).read_text())
+    vb = summary["spinnaker1_virtual_board"]
+    placed = {name for name, v in vb["vertices"].items() if v["cores"]}
+    assert {p.name for p in net.populations} | {i.name for i in net.inputs} <= placed
+    assert vb["routing_entries_total"] > 0 and vb["sdram_bytes_total"] > 0
+    assert vb["vertices"]["detect_0"]["size"] == 12
+    assert "## SpiNNaker 1" in (tmp_path / "mapping.md").read_text()
+    assert (tmp_path / "reports" / "run_1" / "placement_by_vertex_using_graph.rpt").exists()
