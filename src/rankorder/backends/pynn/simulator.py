@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import io
+import math
 import os
 from typing import Mapping
 
@@ -122,6 +123,13 @@ class CompiledPyNN:
             if p.reset_interval:
                 window = -(-window // p.reset_interval) * p.reset_interval
         total = trials * window + T0 + 1
+        flush_at = None
+        if self.simulator == "nest" and any(learn.values()):
+            # NEST's stdp_synapse applies potentiation at the next pre spike: one flush spike per pre neuron,
+            # 10 tau_minus after the run (its depression term is then < 5e-5 of an A-step), brings it in
+            tau = max(net.projection(n).plasticity.tau_minus for n, on in learn.items() if on)
+            flush_at = total + int(math.ceil(10 * tau / net.dt))
+            total = flush_at + 2 * max_delay + 4
 
         from pyNN.parameters import Sequence
 
@@ -143,6 +151,7 @@ class CompiledPyNN:
                 trains[n] = Sequence(np.sort(times[i == n]))
             pops[inp.name] = sim.Population(size, sim.SpikeSourceArray(spike_times=trains), label=inp.name)
         projs = {}
+        inputs = {i.name for i in net.inputs}
         for pr in net.projections:
             c = self.cells[pr.post]
             w = self._w.get(pr.name, pr.weights)
@@ -160,9 +169,20 @@ class CompiledPyNN:
                     dendritic_delay_fraction=1.0 if self.simulator == "nest" else 0.0)
             else:
                 syn = sim.StaticSynapse(weight=0.0, delay=pr.delay * dt)
-            projs[pr.name] = sim.Projection(pops[pr.pre], pops[pr.post],
+            source = pops[pr.pre]
+            plastic_on = pr.plasticity is not None and learn[pr.name]
+            shift = pr.delay + (1 if pr.pre in inputs else 0)  # steps NEST's pairing is off by (see _parrots)
+            if plastic_on and self.simulator == "nest":
+                source = self._parrots(pops[pr.pre], shift, flush_at)
+            projs[pr.name] = sim.Projection(source, pops[pr.post],
                                             sim.FromListConnector(conn, column_names=["weight", "delay"]), syn,
                                             receptor_type=receptor, label=pr.name)
+            if plastic_on and self.simulator == "brian2":
+                import brian2
+
+                for row in projs[pr.name]._brian2_synapses.values():
+                    for syn_obj in row.values():
+                        syn_obj.post.delay = (pr.delay - (1 if pr.pre in inputs else 0)) * dt * brian2.ms
         events = self._schedule(steps, trials, window, gap)
         self._simulate(pops, events, total * dt)
 
@@ -192,6 +212,26 @@ class CompiledPyNN:
             brian2.prefs.codegen.target = "numpy"
             brian2.defaultclock.dt = dt * brian2.ms
             sim.setup(timestep=dt, min_delay=dt, max_delay=max(dt * 1000, 10 * dt))
+
+    def _parrots(self, pre, shift: int, flush_at: int | None):
+        """NEST: ``pre``'s spikes repeated ``shift`` steps later by parrot neurons, for a plastic projection.
+
+        _pairing: the reference pairs a pre spike with a post spike by their steps. NEST's stdp_synapse
+        treats the whole delay d as dendritic and pairs ``t_post + d`` with ``t_pre``; and a PyNN neuron
+        fed by an input fires one step later than one fed by a neuron. Taking the pre spikes from parrots
+        ``d`` (+1 from an input) steps later makes the pairing interval the reference's; the price is
+        that these spikes arrive ``shift`` steps late while learning is on (docs/backends.md). Brian2's
+        pair rule is axonal (pairs ``t_post`` with ``t_pre + d``): there the post pathway is delayed by
+        ``shift - 1`` steps instead, which keeps the delivery on time.
+        """
+        sim = self.sim
+        parrots = sim.Population(pre.size, sim.native_cell_type("parrot_neuron")(), label=f"{pre.label}.parrots")
+        sim.Projection(pre, parrots, sim.OneToOneConnector(), sim.StaticSynapse(weight=1.0, delay=shift * self.dt_ms))
+        if flush_at is not None:
+            flush = sim.Population(pre.size, sim.SpikeSourceArray(spike_times=[flush_at * self.dt_ms]),
+                                   label=f"{pre.label}.flush")
+            sim.Projection(flush, parrots, sim.OneToOneConnector(), sim.StaticSynapse(weight=1.0, delay=self.dt_ms))
+        return parrots
 
     def _end(self) -> None:
         with contextlib.redirect_stdout(io.StringIO()):
