@@ -24,8 +24,10 @@ from __future__ import annotations
 import contextlib
 import importlib
 import io
+import logging
 import math
 import os
+import sys
 from typing import Mapping
 
 import numpy as np
@@ -40,6 +42,23 @@ SILENT_V = -1e9  # mV: held there during the inter-trial gap
 T0 = 2  # an input spike at step k is emitted at (k + T0) dt (pyNN.nest needs times > min_delay)
 
 
+@contextlib.contextmanager
+def _quiet():
+    """Send file descriptor 1 to /dev/null: NEST's C++ side prints notes there (a --json output must stay JSON)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+
+
 def _import(simulator: str):
     if simulator not in SIMULATORS:
         raise RankorderError(f"backend 'pynn': simulator must be one of {sorted(SIMULATORS)}, got {simulator!r}")
@@ -47,9 +66,10 @@ def _import(simulator: str):
         raise BackendUnavailable(f"backend 'pynn' with simulator {simulator!r} needs the package "
                                  f"{SIMULATORS[simulator]!r}: pip install "
                                  f"{'nest-simulator' if simulator == 'nest' else 'brian2'}")
+    logging.getLogger("PyNN").setLevel(logging.ERROR)  # e.g. "NEST does not allow setting an initial value"
     if simulator == "nest":
         os.environ.setdefault("PYNEST_QUIET", "1")
-        with contextlib.redirect_stdout(io.StringIO()):
+        with _quiet():
             sim = importlib.import_module("pyNN.nest")
         return sim
     import brian2
@@ -97,6 +117,10 @@ class CompiledPyNN:
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
             record_weights: bool = False) -> Result:
+        with _quiet() if self.simulator == "nest" else contextlib.nullcontext():
+            return self._run(steps, stimulus, learning, bias)
+
+    def _run(self, steps, stimulus, learning, bias) -> Result:
         net, sim, dt = self.network, self.sim, self.dt_ms
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise RankorderError(f"steps must be a positive integer, got {steps!r}")
