@@ -9,18 +9,21 @@ in `make test`, or "small" for slow backends (the rest run under
 
 EXACT_WEIGHT_RTOL = 1e-9
 
-#: PyNN (IF_curr_exp, SpikePairRule) on a dt grid: spikes per neuron within 1, first spikes within 1 step
-#: (each PyNN neuron answers one step after the reference's; scenarios in `make test` have at most two
-#: populations in a chain). Weights: PyNN's pair rule gives a coincident pre/post pair +A_plus (Brian2) or
-#: pairs with the dendritic delay and applies potentiation at the next pre spike only (NEST), where the
-#: reference gives A_plus - A_minus: a difference of up to about one A-step per pairing, i.e. up to the
-#: weight range in stdp_pairs. Decisions: >= 95 % of traversal test trials equal (tests/backends/test_pynn.py).
-#: Measured deviations: docs/backends.md (benchmarks/pynn_deviations.py).
-PYNN_TOLERANCES = {"count": 1, "first_step": 1, "weight_rtol": 1.25, "decisions": 0.95}
+#: PyNN (IF_curr_exp, SpikePairRule) on a dt grid (docs/backends.md). Spikes per neuron within 1, first
+#: spikes within 1 step: each PyNN neuron answers one step after the reference's, and the scenarios in
+#: `make test` have at most two populations in a chain. Weights, relative to the reference's range: NEST
+#: pairs at the reference's intervals (parrot relay, flush spike), so only the order of clipping within a
+#: step differs: 0.25. Brian2's pair rule gives a coincident pre/post pair +A_plus where the reference
+#: gives A_plus - A_minus: one A-step per coincident pair, which in stdp_pairs (A_minus 0.12, range 0.16)
+#: is 0.76 of the range: 1.0. Decisions: >= 95 % of traversal test trials equal (tests/backends/test_pynn.py).
+#: Measured: benchmarks/pynn_deviations.py, quoted in docs/backends.md.
+PYNN_NEST_TOLERANCES = {"count": 1, "first_step": 1, "weight_rtol": 0.25, "decisions": 0.95}
+PYNN_BRIAN2_TOLERANCES = {"count": 1, "first_step": 1, "weight_rtol": 1.0, "decisions": 0.95}
+PYNN_TOLERANCES = PYNN_NEST_TOLERANCES
 
 CONFIGS = [
     # id,      backend,  settings, level,   tolerances, scenarios
     ("numpy", "numpy", {}, "exact", {}, "all"),
-    ("pynn-nest", "pynn", {"simulator": "nest"}, "statistical", PYNN_TOLERANCES, "small"),
-    ("pynn-brian2", "pynn", {"simulator": "brian2"}, "statistical", PYNN_TOLERANCES, "small"),
+    ("pynn-nest", "pynn", {"simulator": "nest"}, "statistical", PYNN_NEST_TOLERANCES, "small"),
+    ("pynn-brian2", "pynn", {"simulator": "brian2"}, "statistical", PYNN_BRIAN2_TOLERANCES, "small"),
 ]
