@@ -12,8 +12,9 @@ EXACT_WEIGHT_RTOL = 1e-9
 #: PyNN (IF_curr_exp, SpikePairRule) on a dt grid (docs/backends.md). Spikes per neuron within 1, first
 #: spikes within 1 step: each PyNN neuron answers one step after the reference's, and the scenarios in
 #: `make test` have at most two populations in a chain. Weights, relative to the reference's range: NEST
-#: pairs at the reference's intervals (parrot relay, flush spike), so only the order of clipping within a
-#: step differs: 0.25. Brian2's pair rule gives a coincident pre/post pair +A_plus where the reference
+#: pairs at the reference's intervals (parrot relay, flush spike; single pairs match exactly); stdp_pairs
+#: still differs by 0.13 of the range (cause not isolated: NEST clips after each pairing, the reference once
+#: per step): 0.25. Brian2's pair rule gives a coincident pre/post pair +A_plus where the reference
 #: gives A_plus - A_minus: one A-step per coincident pair, which in stdp_pairs (A_minus 0.12, range 0.16)
 #: is 0.76 of the range: 1.0. Decisions: >= 95 % of traversal test trials equal (tests/backends/test_pynn.py).
 #: Measured: benchmarks/pynn_deviations.py, quoted in docs/backends.md.
