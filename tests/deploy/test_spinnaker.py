@@ -1,4 +1,4 @@
-"""SpiNNaker bundle: data from the translation table, SpiNNaker 2 estimate and limits, sPyNNaker's virtual-board mapping."""
+"""SpiNNaker bundle: translated data, the SpiNNaker 2 estimate and its limits, sPyNNaker's virtual-board mapping."""
 
 import json
 
@@ -24,7 +24,7 @@ def test_bundle_data_translates_every_synapse(tmp_path):
     assert {r["population"] for r in data["resets"]} == {"detect_0", "detect_1"}
     stim = json.loads((tmp_path / "data" / "stimulus.json").read_text())
     assert len(stim["trials"]) == 2 and stim["steps"] > 0
-    compile(( tmp_path / "run_spinnaker.py").read_text(), "run_spinnaker.py", "exec")
+    compile((tmp_path / "run_spinnaker.py").read_text(), "run_spinnaker.py", "exec")
 
 
 def test_spinnaker2_splits_a_large_population_and_refuses_an_unsplittable_neuron():

@@ -14,7 +14,7 @@ app.add_typer(import_app, name="import")
 
 
 @import_app.command("nir")
-def import_nir(source: Path = typer.Argument(..., help="A NIR graph (HDF5), e.g. from `rankorder export --target nir`."),
+def import_nir(source: Path = typer.Argument(..., help="A NIR graph (HDF5), e.g. from `export --target nir`."),
                out: Optional[Path] = typer.Option(None, "--out", help="Network file to write (default: SOURCE with "
                                                                       "the suffix .json)."),
                dt: Optional[float] = typer.Option(None, "--dt", help="Step in seconds for a graph that does not "

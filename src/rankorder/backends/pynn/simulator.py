@@ -93,7 +93,8 @@ class CompiledPyNN:
             c = self.cells[p.name]
             if p.reset_interval and not (c.swapped or p.du >= 1.0) and self.simulator == "nest":
                 raise RankorderError(f"backend 'pynn': population {p.name!r} has reset_interval with du = {p.du} and "
-                                     f"dv = {p.dv}; NEST can clear its voltage only, so it needs du = 1 or dv = 1 (or use --simulator brian2)")
+                                     f"dv = {p.dv}; NEST can clear its voltage only, so it needs du = 1 or dv = 1 "
+                                     f"(or use --simulator brian2)")
         for pr in self.network.plastic:
             if pr.plasticity.w_min != 0.0 and self.simulator == "nest":
                 raise RankorderError(f"backend 'pynn' on NEST: projection {pr.name!r} has STDP w_min = "

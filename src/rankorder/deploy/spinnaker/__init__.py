@@ -68,8 +68,8 @@ def network_data(net: Network) -> dict:
             d["frozen_stdp"] = {"A_plus": s.A_plus, "A_minus": s.A_minus, "tau_plus": s.tau_plus,
                                 "tau_minus": s.tau_minus, "w_min": s.w_min, "w_max": s.w_max}
         projs.append(d)
-    out = {"format": "rankorder-spinnaker", "name": net.name, "dt_ms": dt, "t0": T0, "profile": tr.PROFILES["spinnaker"],
-           "populations": pops,
+    out = {"format": "rankorder-spinnaker", "name": net.name, "dt_ms": dt, "t0": T0,
+           "profile": tr.PROFILES["spinnaker"], "populations": pops,
            "inputs": [{"name": i.name, "size": i.size} for i in net.inputs], "projections": projs,
            "resets": [{"population": p.name, "interval": p.reset_interval, "offset": p.reset_offset}
                       for p in net.populations if p.reset_interval],
