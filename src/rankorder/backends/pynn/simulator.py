@@ -40,6 +40,13 @@ from rankorder.model import Network, check_stimulus
 SIMULATORS = {"nest": "nest", "brian2": "brian2"}  # --simulator -> package needed
 SILENT_V = -1e9  # mV: held there during the inter-trial gap
 T0 = 2  # an input spike at step k is emitted at (k + T0) dt (pyNN.nest needs times > min_delay)
+#: Appended to PyNN-Brian2's post pathway: its pre pathway runs first in a step, so a pre and a post event at
+#: a synapse in the same step give +A_plus only; the reference (traces before weights) gives
+#: A_plus - A_minus. ``lastupdate == t`` there means the pre pathway ran for this synapse in this step.
+COINCIDENT_PAIR = """
+weight = weight - w_max * A_minus * int(lastupdate == t)
+weight = clip(weight, w_min, w_max)
+"""
 
 
 @contextlib.contextmanager
@@ -208,6 +215,7 @@ class CompiledPyNN:
                 for row in projs[pr.name]._brian2_synapses.values():
                     for syn_obj in row.values():
                         syn_obj.post.delay = (pr.delay - (1 if pr.pre in inputs else 0)) * dt * brian2.ms
+                        syn_obj.post.code += COINCIDENT_PAIR
         events = self._schedule(steps, trials, window, gap)
         self._simulate(pops, events, total * dt)
 
