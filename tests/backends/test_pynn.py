@@ -97,3 +97,38 @@ def test_traversal_decisions_match_reference(simulator, traversal_runs):
     assert np.mean(ref == got) >= PYNN_TOLERANCES["decisions"]
     for name in refs[-1].weights:  # learning happened on the PyNN side
         assert not np.allclose(gots[-1].weights[name], net.projection(name).weights)
+
+
+def _pair_network():
+    from rankorder.model import STDP
+
+    stdp = STDP(A_plus=0.1, A_minus=0.1, tau_plus=0.005, tau_minus=0.005, w_min=0.0, w_max=1.0)
+    return Network((LIF("post", 1, du=1.0, dv=1.0, vth=0.5), LIF("relay", 1, du=1.0, dv=1.0, vth=0.5)),
+                   (SpikeInput("pre", 1), SpikeInput("teach", 1)),
+                   (Projection("w", "pre", "post", "all_to_all", 0.2, plasticity=stdp),
+                    Projection("t", "teach", "post", "one_to_one", 1.0),
+                    Projection("r", "pre", "relay", "one_to_one", 1.0),
+                    Projection("v", "relay", "post", "all_to_all", 0.2, plasticity=stdp)))
+
+
+PAIRS = [(5, 9), (9, 5), (7, 7), (8, 7), (6, 7), (20, 9), (9, 20)]  # (pre step, teacher step): post one later
+
+
+@pytest.mark.parametrize("simulator", ["nest", pytest.param("brian2", marks=pytest.mark.slow)])
+def test_single_pairs_change_weights_as_the_reference(simulator):
+    """Input -> LIF and LIF -> LIF plastic synapses; includes coincident pairs (A_plus - A_minus)."""
+    net = _pair_network()
+    compiled = _backend().compile(net, simulator=simulator)
+    for kp, kt in PAIRS:
+        pre = np.zeros((1, 40, 1), bool)
+        pre[0, kp, 0] = True
+        teach = np.zeros((1, 40, 1), bool)
+        teach[0, kt, 0] = True
+        stim = {"pre": pre, "teach": teach}
+        ref = REFERENCE.compile(net).run(40, stim, learning=True)
+        compiled.set_weights({"w": np.full((1, 1), 0.2), "v": np.full((1, 1), 0.2)})
+        got = compiled.run(40, stim, learning=True)
+        for name in ("w", "v"):
+            np.testing.assert_allclose(got.weights[name], ref.weights[name], atol=1e-6,
+                                       err_msg=f"{name}: pre at {kp}, teacher at {kt}")
+    assert ref.weights["w"][0, 0] != 0.2  # the last pair (pre 9, post 21) does change the weight

@@ -177,7 +177,8 @@ class CompiledPyNN:
             r = rasters[inp.name]
             b, k, i = np.nonzero(r)
             times = (b * window + k + T0) * dt
-            size = max(inp.size, 2)  # pyNN.brian2 cannot build a one-neuron SpikeSourceArray: pad with a silent one
+            # pyNN.brian2 cannot build a one-neuron SpikeSourceArray: pad with a silent one
+            size = max(inp.size, 2) if self.simulator == "brian2" else inp.size
             trains = np.empty(size, dtype=object)
             for n in range(size):
                 trains[n] = Sequence(np.sort(times[i == n]))
@@ -226,7 +227,7 @@ class CompiledPyNN:
             pr = net.projection(name)
             if on:
                 w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
-                w = np.nan_to_num(w, nan=0.0) / self.cells[pr.post].w_scale
+                w = np.nan_to_num(w[: pr.shape[0], : pr.shape[1]], nan=0.0) / self.cells[pr.post].w_scale
                 self._w[name] = np.clip(w, pr.plasticity.w_min, pr.plasticity.w_max) * pr.mask
         self._end()
         return Result(net, steps, trials, spikes, self.weights, None, backend="pynn",
