@@ -9,11 +9,23 @@ in `make test`, or "small" for slow backends (the rest run under
 
 EXACT_WEIGHT_RTOL = 1e-9
 
+#: PyNN (IF_curr_exp, SpikePairRule) on a dt grid (docs/backends.md). Spikes per neuron within 1, first
+#: spikes within 1 step: each PyNN neuron answers one step after the reference's, and the scenarios in
+#: `make test` have at most two populations in a chain. Weights within 0.25 of the reference's range: both
+#: simulators pair at the reference's intervals and count a coincident pair as A_plus - A_minus (single pairs
+#: match to 1e-6, tests/backends/test_pynn.py); NEST still differs by 0.13 in stdp_pairs (cause not isolated:
+#: it applies a pre spike's pending potentiations and its depression together, clipping after each).
+#: Decisions: >= 95 % of traversal test trials equal (tests/backends/test_pynn.py).
+#: Measured: benchmarks/pynn_deviations.py, quoted in docs/backends.md.
+PYNN_TOLERANCES = {"count": 1, "first_step": 1, "weight_rtol": 0.25, "decisions": 0.95}
+
 CONFIGS = [
     # id,      backend,  settings, level,   tolerances, scenarios
     ("numpy", "numpy", {}, "exact", {}, "all"),
     ("lava", "lava", {"precision": "floating"}, "exact", {}, "small"),
     ("lava-fixed", "lava", {"precision": "fixed"}, "exact", {}, "small"),
+    ("pynn-nest", "pynn", {"simulator": "nest"}, "statistical", PYNN_TOLERANCES, "small"),
+    ("pynn-brian2", "pynn", {"simulator": "brian2"}, "statistical", PYNN_TOLERANCES, "small"),
 ]
 
 #: id -> settings of the reference a row is compared with (default: the float reference)

@@ -16,6 +16,7 @@ from rankorder.errors import BackendUnavailable, RankorderError
 REGISTRY: dict[str, tuple[str, str | None, str | None]] = {
     "numpy": ("rankorder.backends.numpy", None, None),
     "lava": ("rankorder.backends.lava", "lava", "lava-nc==0.10.0"),
+    "pynn": ("rankorder.backends.pynn", "pyNN", "PyNN neo nest-simulator brian2"),
 }
 
 

@@ -17,6 +17,8 @@ from rankorder.errors import RankorderError
 TARGETS = {
     # target: module (each exposes export(network, out, source=path))
     "loihi2": "rankorder.deploy.loihi2",
+    "nir": "rankorder.deploy.nir",
+    "spinnaker": "rankorder.deploy.spinnaker",
 }
 
 
