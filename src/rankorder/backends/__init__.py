@@ -15,6 +15,7 @@ from rankorder.errors import BackendUnavailable, RankorderError
 #: name -> (module path, package needed, pip requirement to install)
 REGISTRY: dict[str, tuple[str, str | None, str | None]] = {
     "numpy": ("rankorder.backends.numpy", None, None),
+    "brian2": ("rankorder.backends.brian2", "brian2", "brian2>=2.7"),
 }
 
 
