@@ -1,27 +1,29 @@
 """Brian2 backend: every construct of docs/semantics.md written as custom Brian2 code.
 
-No Brian2 neuron model or integration method is used: each LIF population is
-a NeuronGroup of plain variables updated by a ``run_regularly`` block in the
-``groups`` slot, in exactly the order of docs/semantics.md. How each model
-construct maps is the table :data:`MAPPING` (docs/backends.md explains it).
+No Brian2 neuron model or integration method is used. All inputs and LIF
+populations are one NeuronGroup of plain variables, updated by a
+``run_regularly`` block in the ``groups`` slot in exactly the order of
+docs/semantics.md; its per-neuron parameters come from the model through the
+one table :data:`MAPPING`. Projections are merged into one Synapses object
+per (delay, plastic or not). docs/backends.md explains every choice.
 
 Time layout. Trials of a run are laid out back to back in simulated time; a
 per-trial step counter ``kk = (timestep + koff) % L`` (``L`` = steps per
 trial) clears every state variable at ``kk == 0``, so each trial starts from
-rest. A projection with delay ``d`` adds, at the step its pre spike happens,
-``sign * w`` into slot ``b<d>`` of its post population's delay line; the
-line shifts by one slot per step and slot 1 is the next step's ``a_in``.
-Weights are therefore read when the spike is sent, as the semantics require
-(Brian2's own synaptic delays read them on arrival), and every piece of state
-is an ordinary variable, which is what lets cpp_standalone run in chunks.
+rest. A projection with delay ``d`` adds, in the step its pre spike happens,
+``sign * w`` into slot ``b<d>`` of its post neuron's delay line; the line
+shifts by one slot per step and slot 1 is the next step's ``a_in``. Weights
+are therefore read when the spike is sent, as the semantics require (Brian2's
+own synaptic delays read them on arrival), and every piece of state is an
+ordinary variable, so a run can be cut into chunks.
 
-Targets. ``numpy`` and ``cython`` build one Brian2 Network at compile time
-and reuse it for every run (inputs are SpikeGeneratorGroups re-filled with
-``set_spikes``). ``cpp_standalone`` builds one binary that simulates a chunk
-of ``chunk_steps`` steps; every run is a sequence of executions of that
-binary, the inputs (TimedArrays), biases, switches and the state at the chunk
-boundary passed with Brian2's run-time arguments. The binary is built once
-per network structure and cached.
+Runs. Inputs are TimedArrays of ``chunk_steps`` rows, refilled for every
+chunk of a run. ``numpy`` and ``cython`` build one Brian2 Network at compile
+time and run it chunk after chunk. ``cpp_standalone`` builds one binary that
+simulates one chunk; a run is a sequence of executions of that binary, the
+inputs, biases, learning switches and the state at the chunk boundary passed
+as Brian2's run-time arguments (``name=file``). The binary is cached per
+network structure in the project's ``.cache/brian2``.
 """
 
 from __future__ import annotations
@@ -42,49 +44,61 @@ from rankorder.errors import RankorderError
 from rankorder.model import Network, check_stimulus
 
 TARGETS = ("numpy", "cython", "cpp_standalone")
+NO_RESET = 2**30  # reset interval standing for "no periodic reset" (kk never reaches it)
 
-#: The one parameter mapping: Brian2 variable -> (declaration, value from the model or the run).
-#: LIF populations (NeuronGroup ``lif<i>``):
+#: The one parameter mapping: Brian2 variable -> (declaration, value from the model for an input,
+#: value for a LIF population ``p``). ``None``: state, set by the run. All neurons share one NeuronGroup.
 MAPPING = {
-    "lif": {
-        "u": ("u : 1", "current; zeroed at kk == 0 and at reset steps"),
-        "v": ("v : 1", "voltage; zeroed at kk == 0, reset steps and after a spike"),
-        "bias": ("bias : 1", "run bias (model bias unless the run replaces it), per neuron"),
-        "ref_end": ("ref_end : integer", "last refractory step; -1 at kk == 0"),
-        "cu": ("cu : 1 (shared)", "1 - du"),
-        "cv": ("cv : 1 (shared)", "1 - dv"),
-        "vth": ("vth : 1 (shared)", "vth (threshold v > vth, strict)"),
-        "b<j>": ("b<j> : 1", "delay-line slot j: input arriving j steps from now"),
-        "koff": ("koff : integer (shared)", "offset so that (timestep + koff) % L is the trial's step"),
-        "L": ("L : integer (shared)", "steps per trial"),
+    "neurons": {
+        "u": ("u : 1", None, None),
+        "v": ("v : 1", None, None),
+        "ref_end": ("ref_end : integer", None, None),
+        "bias": ("bias : 1", lambda i: 0.0, lambda p: p.bias),  # replaced per run by the run's bias
+        "cu": ("cu : 1", lambda i: 1.0, lambda p: 1.0 - p.du),
+        "cv": ("cv : 1", lambda i: 1.0, lambda p: 1.0 - p.dv),
+        "vth": ("vth : 1", lambda i: 0.0, lambda p: p.vth),
+        "refr": ("refr : integer", lambda i: 0, lambda p: p.refractory),
+        "rint": ("rint : integer", lambda i: NO_RESET, lambda p: p.reset_interval or NO_RESET),
+        "roff": ("roff : integer", lambda i: -1, lambda p: p.reset_offset if p.reset_interval else -1),
+        "isin": ("isin : integer", lambda i: 1, lambda p: 0),
+        "col": ("col : integer", None, None),  # an input neuron's column in the stimulus TimedArray
+        "koff": ("koff : integer (shared)", None, None),  # (timestep + koff) % L = step within the trial
+        "L": ("L : integer (shared)", None, None),  # steps per trial
+        "t0": ("t0 : second (shared)", None, None),  # time of the chunk's first step
+        # b1 ... bD : the delay line, D = the largest delay
     },
-    # projections (Synapses ``syn<k>``), one synapse per True entry of the mask:
-    "projection": {
-        "w": ("w : 1", "weight magnitude; sign goes into the delivery code (+= or -=)"),
-        "x": ("x : 1", "pre trace (tau_plus), per synapse"),
-        "y": ("y : 1", "post trace (tau_minus), per synapse"),
-        "dw": ("dw : 1", "this step's A_plus x s_post - A_minus s_pre y, applied in the 'end' slot"),
-        "dx": ("dx : 1 (shared)", "exp(-dt / tau_plus)"),
-        "dy": ("dy : 1 (shared)", "exp(-dt / tau_minus)"),
-        "Ap": ("Ap : 1 (shared)", "A_plus"),
-        "Am": ("Am : 1 (shared)", "A_minus"),
-        "wlo": ("wlo : 1 (shared)", "w_min"),
-        "whi": ("whi : 1 (shared)", "w_max"),
-        "learn": ("learn : 1 (shared)", "1 when the run has learning on for this projection, else 0"),
-        "n_active": ("n_active : integer (shared)", "weights change only at timestep < n_active"),
-        "skoff": ("skoff : integer (shared)", "koff, for the synapses (names must differ from the post's)"),
-        "sL": ("sL : integer (shared)", "L, for the synapses"),
+    #: projections: (declaration, value from the projection ``pr``, its STDP ``st`` and ``dt``), per synapse
+    "synapses": {
+        "w": ("w : 1", lambda pr, st, dt: pr.signed_weights),  # signed for static, magnitude for plastic
+        "x": ("x : 1", None),  # pre trace (tau_plus)
+        "y": ("y : 1", None),  # post trace (tau_minus)
+        "dw": ("dw : 1", None),  # this step's A_plus x s_post - A_minus s_pre y
+        "dx": ("dx : 1", lambda pr, st, dt: st.trace_decay(dt)[0]),  # exp(-dt / tau_plus)
+        "dy": ("dy : 1", lambda pr, st, dt: st.trace_decay(dt)[1]),  # exp(-dt / tau_minus)
+        "Ap": ("Ap : 1", lambda pr, st, dt: st.A_plus),
+        "Am": ("Am : 1", lambda pr, st, dt: st.A_minus),
+        "wlo": ("wlo : 1", lambda pr, st, dt: st.w_min),
+        "whi": ("whi : 1", lambda pr, st, dt: st.w_max),
+        "learn": ("learn : 1", None),  # 1 where the run has learning on for the projection
+        "n_active": ("n_active : integer (shared)", None),  # weights change only at timestep < n_active
+        "skoff": ("skoff : integer (shared)", None),  # koff and L again (names must differ from the post's)
+        "sL": ("sL : integer (shared)", None),
     },
 }
 
 # Schedule inside one Brian2 time step (= one step k of docs/semantics.md):
-#   groups          LIF update (delay line -> a_in, reset, u, v)         run_regularly, order = population index
-#   thresholds      inputs emit; LIF s = v > vth
-#   before_synapses STDP traces decay (and clear at kk == 0)             run_regularly, order = projection index
-#   synapses        deliveries b<d>_post += sign w; x += s_pre; y += s_post
-#   after_synapses  dw -= A_minus y (pre spikes); dw += A_plus x (post spikes)
+#   groups          neuron update: delay line -> a_in, periodic reset, u, v (refractory holds v)
+#   thresholds      inputs: stimulus(t, col) > 0.5; LIF: v > vth
+#   before_synapses STDP traces decay (cleared at kk == 0)
+#   synapses        post spikes: y += 1 (order -1); pre spikes: b<d>_post += w, then x += 1, dw -= A_minus y
+#   after_synapses  post spikes: dw += A_plus x    (x and y include this step's spikes, as in the reference)
 #   resets          v = 0, ref_end = kk + refractory
 #   end             w = clip(w + dw, w_min, w_max) where learning is on; dw = 0
+
+_TRACE_CODE = "\n".join(["g = timestep(t, dt)", "kk = (g + skoff) % sL", "keep = 1 - int(kk == 0)",
+                         "x = x * dx * keep", "y = y * dy * keep"])
+_WEIGHT_CODE = "\n".join(["la = learn * int(timestep(t, dt) < n_active)", "wn = clip(w + dw, wlo, whi)",
+                          "w = wn * la + w * (1 - la)", "dw = 0"])
 
 
 def cache_root(setting: str | os.PathLike | None = None) -> Path:
@@ -100,115 +114,119 @@ def cache_root(setting: str | os.PathLike | None = None) -> Path:
     return Path.cwd() / ".cache"
 
 
-def _delay_slots(net: Network) -> dict[str, int]:
-    return {p.name: max([pr.delay for pr in net.projections if pr.post == p.name], default=1)
-            for p in net.populations}
+def _neuron_code(slots: int) -> tuple[str, str, str]:
+    """(update code, threshold, reset) of the one NeuronGroup."""
+    lines = ["g = timestep(t, dt)", "kk = (g + koff) % L", "first = int(kk == 0)",
+             "clr = int(first == 1 or kk % rint == roff)", "ain = b1 * (1 - first)"]
+    lines += [f"b{j} = b{j + 1} * (1 - first)" for j in range(1, slots)]
+    lines += [f"b{slots} = 0", "u0 = u * (1 - clr)", "v0 = v * (1 - clr)", "u = u0 * cu + ain",
+              "vt = v0 * cv + u", "vn = vt + bias", "refe = ref_end * (1 - first) - first", "free = int(refe < kk)",
+              "v = vn * free + v0 * (1 - free)", "ref_end = refe"]
+    threshold = "(isin == 1 and stim(t - t0, col) > 0.5) or (isin == 0 and v > vth)"
+    reset = "v = 0\nref_end = (timestep(t, dt) + koff) % L + refr"
+    return "\n".join(lines), threshold, reset
 
 
-def _lif_code(p, slots: int) -> tuple[str, str, str]:
-    """(update code, threshold, reset) for one population; ``p`` a model LIF."""
-    lines = ["g = timestep(t, dt)", "kk = (g + koff) % L", "first = int(kk == 0)"]
-    if p.reset_interval:
-        lines.append(f"clr = int(first == 1 or kk % {p.reset_interval} == {p.reset_offset})")
-    else:
-        lines.append("clr = first")
-    lines.append("ain = b1 * (1 - first)")
-    for j in range(1, slots):
-        lines.append(f"b{j} = b{j + 1} * (1 - first)")
-    lines.append(f"b{slots} = 0")
-    lines += ["u0 = u * (1 - clr)", "v0 = v * (1 - clr)", "u = u0 * cu + ain", "vt = v0 * cv + u", "vn = vt + bias"]
-    reset = "v = 0"
-    if p.refractory:
-        lines += ["refe = ref_end * (1 - first) - first", "free = int(refe < kk)",
-                  "v = vn * free + v0 * (1 - free)", "ref_end = refe"]
-        reset += f"\nref_end = (timestep(t, dt) + koff) % L + {p.refractory}"
-    else:
-        lines.append("v = vn")
-    return "\n".join(lines), "v > vth", reset
+class _Layout:
+    """Where every population lives in the one NeuronGroup, and every projection in its Synapses."""
 
+    def __init__(self, net: Network):
+        self.offset, n = {}, 0
+        for p in tuple(net.inputs) + tuple(net.populations):
+            self.offset[p.name] = n
+            n += p.size
+        self.n = n
+        self.n_in = sum(i.size for i in net.inputs)
+        self.slots = max([pr.delay for pr in net.projections], default=1)
+        self.groups: dict[tuple[int, bool], list] = {}  # (delay, plastic) -> projections
+        for pr in net.projections:
+            self.groups.setdefault((pr.delay, pr.plasticity is not None), []).append(pr)
+        self.where = {}  # projection -> (group key, first synapse, local pre indices, local post indices)
+        for key, projs in self.groups.items():
+            start = 0
+            for pr in projs:
+                ii, jj = np.nonzero(pr.mask)
+                self.where[pr.name] = (key, start, ii, jj)
+                start += len(ii)
 
-_TRACE_CODE = "\n".join(["g = timestep(t, dt)", "kk = (g + skoff) % sL", "keep = 1 - int(kk == 0)",
-                         "x = x * dx * keep", "y = y * dy * keep"])
-_WEIGHT_CODE = "\n".join(["la = learn * int(timestep(t, dt) < n_active)", "wn = clip(w + dw, wlo, whi)",
-                          "w = wn * la + w * (1 - la)", "dw = 0"])
+    def synapse_arrays(self, net: Network, key) -> dict[str, np.ndarray]:
+        """Global pre/post indices and per-synapse parameters of one Synapses object."""
+        out: dict[str, list] = {"i": [], "j": []}
+        for pr in self.groups[key]:
+            _, _, ii, jj = self.where[pr.name]
+            out["i"].append(self.offset[pr.pre] + ii)
+            out["j"].append(self.offset[pr.post] + jj)
+            for var, (_, value) in MAPPING["synapses"].items():
+                if value is None or (pr.plasticity is None and var != "w"):
+                    continue
+                v = value(pr, pr.plasticity, net.dt)
+                out.setdefault(var, []).append(np.broadcast_to(np.asarray(v, dtype=float),
+                                                               pr.mask.shape)[ii, jj] if np.ndim(v) else
+                                               np.full(len(ii), float(v)))
+        return {k: np.concatenate(v) for k, v in out.items()}
+
+    def neuron_arrays(self, net: Network) -> dict[str, np.ndarray]:
+        out = {}
+        for var, (_, for_input, for_lif) in MAPPING["neurons"].items():
+            if for_input is None:
+                continue
+            parts = [np.broadcast_to(np.asarray(for_input(i)), (i.size,)) for i in net.inputs]
+            parts += [np.broadcast_to(np.asarray(for_lif(p)), (p.size,)) for p in net.populations]
+            out[var] = np.concatenate(parts)
+        out["col"] = np.concatenate([np.arange(self.n_in), np.zeros(self.n - self.n_in, dtype=int)])
+        return out
 
 
 class _Build:
-    """The Brian2 objects of one network (either device)."""
+    """The Brian2 objects of one network (on the active device)."""
 
-    def __init__(self, b2, net: Network, standalone: bool, chunk: int):
+    def __init__(self, b2, net: Network, layout: _Layout, chunk: int):
         dt = net.dt * b2.second
-        self.net = net
-        slots = _delay_slots(net)
-        self.groups, self.inputs, self.timed, self.syn, self.mon = {}, {}, {}, {}, {}
-        objs = []
-        for i, p in enumerate(net.populations):
-            m = MAPPING["lif"]
-            eqs = [m[k][0] for k in ("u", "v", "bias", "ref_end", "cu", "cv", "vth", "koff", "L")]
-            eqs += [f"b{j} : 1" for j in range(1, slots[p.name] + 1)]
-            update, threshold, reset = _lif_code(p, slots[p.name])
-            g = b2.NeuronGroup(p.size, "\n".join(eqs), threshold=threshold, reset=reset, dt=dt, name=f"lif{i}")
-            g.cu = 1.0 - p.du
-            g.cv = 1.0 - p.dv
-            g.vth = p.vth
-            g.bias = p.bias
-            g.ref_end = -1
-            g.L = 1
-            g.run_regularly(update, dt=dt, when="groups", order=i, name=f"lif{i}_update")
-            self.groups[p.name] = g
-            self.mon[p.name] = b2.SpikeMonitor(g, name=f"mon{i}")
-            objs += [g, self.mon[p.name]]
-        for i, inp in enumerate(net.inputs):
-            if standalone:
-                ta = b2.TimedArray(np.zeros((chunk, inp.size)), dt=dt, name=f"stim{i}")
-                g = b2.NeuronGroup(inp.size, "", threshold=f"stim{i}(t, i) > 0.5", dt=dt, name=f"inp{i}",
-                                   namespace={f"stim{i}": ta})
-                self.timed[inp.name] = ta
+        lay = layout
+        self.stim = b2.TimedArray(np.zeros((chunk, max(lay.n_in, 1))), dt=dt, name="stim")
+        eqs = [d for d, _, _ in MAPPING["neurons"].values()] + [f"b{j} : 1" for j in range(1, lay.slots + 1)]
+        update, threshold, reset = _neuron_code(lay.slots)
+        g = b2.NeuronGroup(lay.n, "\n".join(eqs), threshold=threshold, reset=reset, dt=dt, name="neurons",
+                           namespace={"stim": self.stim})
+        for var, values in lay.neuron_arrays(net).items():
+            setattr(g, var, values)
+        g.ref_end = -1
+        g.L = 1
+        g.run_regularly(update, dt=dt, when="groups", name="neurons_update")
+        self.group = g
+        self.monitor = b2.SpikeMonitor(g, name="spikes")
+        self.syn = {}
+        objs = [g, self.monitor]
+        for order, key in enumerate(sorted(lay.groups)):
+            delay, plastic = key
+            arrays = lay.synapse_arrays(net, key)
+            name = f"syn_d{delay}_{'stdp' if plastic else 'static'}"
+            if plastic:
+                model = [MAPPING["synapses"][v][0] for v in MAPPING["synapses"]]
+                s = b2.Synapses(g, g, "\n".join(model), dt=dt, name=name,
+                                on_pre={"pre": f"b{delay}_post += w\nx += 1\ndw -= Am * y"},
+                                on_post={"post": "y += 1", "post2": "dw += Ap * x"})
+                s.post.when, s.post.order = "synapses", -1
+                s.post2.when, s.post2.order = "after_synapses", order
+                s.run_regularly(_TRACE_CODE, dt=dt, when="before_synapses", order=order, name=f"{name}_traces")
+                s.run_regularly(_WEIGHT_CODE, dt=dt, when="end", order=order, name=f"{name}_weights")
             else:
-                g = b2.SpikeGeneratorGroup(inp.size, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
-                                           name=f"inp{i}")
-            self.inputs[inp.name] = g
-            objs.append(g)
-        self.index = {}
-        for k, pr in enumerate(net.projections):
-            pre = self.groups.get(pr.pre, self.inputs.get(pr.pre))
-            post = self.groups[pr.post]
-            op = "+=" if pr.sign == "excitatory" else "-="
-            on_pre = {"pre": f"b{pr.delay}_post {op} w"}
-            on_post = {}
-            m = MAPPING["projection"]
-            model = [m["w"][0]]
-            if pr.plasticity is not None:
-                model += [m[k_][0] for k_ in ("x", "y", "dw", "dx", "dy", "Ap", "Am", "wlo", "whi", "learn",
-                                              "n_active", "skoff", "sL")]
-                on_pre["pre"] += "\nx += 1"
-                on_pre["pre_dw"] = "dw -= Am * y"
-                on_post = {"post": "y += 1", "post_dw": "dw += Ap * x"}
-            s = b2.Synapses(pre, post, "\n".join(model), on_pre=on_pre, on_post=on_post or None, dt=dt,
-                            name=f"syn{k}")
-            ii, jj = np.nonzero(pr.mask)
-            s.connect(i=ii, j=jj)
-            s.w = pr.weights[ii, jj]
-            self.index[pr.name] = (ii, jj)
-            for path in ("pre", "post"):
-                if hasattr(s, path) and (path == "pre" or on_post):
-                    getattr(s, path).when, getattr(s, path).order = "synapses", k
-            if pr.plasticity is not None:
-                st = pr.plasticity
-                s.dx, s.dy = st.trace_decay(net.dt)
-                s.Ap, s.Am, s.wlo, s.whi = st.A_plus, st.A_minus, st.w_min, st.w_max
+                s = b2.Synapses(g, g, MAPPING["synapses"]["w"][0], dt=dt, name=name,
+                                on_pre={"pre": f"b{delay}_post += w"})
+            s.pre.when, s.pre.order = "synapses", order
+            s.connect(i=arrays["i"], j=arrays["j"])
+            for var, values in arrays.items():
+                if var not in ("i", "j"):
+                    setattr(s, var, values)
+            if plastic:
                 s.sL = 1
-                s.pre_dw.when, s.pre_dw.order = "after_synapses", k
-                s.post_dw.when, s.post_dw.order = "after_synapses", k
-                s.run_regularly(_TRACE_CODE, dt=dt, when="before_synapses", order=k, name=f"syn{k}_traces")
-                s.run_regularly(_WEIGHT_CODE, dt=dt, when="end", order=k, name=f"syn{k}_weights")
-            self.syn[pr.name] = s
+            self.syn[key] = s
             objs.append(s)
         self.network = b2.Network(objs)
 
 
 def _segments(biases: dict[str, np.ndarray], trials: int) -> list[tuple[int, int]]:
-    """Runs of consecutive trials with the same biases (one Brian2 run or chunk sequence each)."""
+    """Runs of consecutive trials with the same biases (the bias is a variable, set once per segment)."""
     cuts = [0]
     for b in range(1, trials):
         if any(not np.array_equal(v[b], v[b - 1]) for v in biases.values()):
@@ -220,30 +238,33 @@ def _segments(biases: dict[str, np.ndarray], trials: int) -> list[tuple[int, int
 class CompiledBrian2:
     """One Brian2 build of a network, reused by every run."""
 
-    def __init__(self, network: Network, target: str, cache_dir=None, chunk_steps: int = 8192):
+    def __init__(self, network: Network, target: str, cache_dir=None, chunk_steps: int | None = None):
         import brian2 as b2
 
         self.network = network
         self.target = target
         self.settings = {"target": target}
         self._b2 = b2
+        self._layout = _Layout(network)
         self._plastic = [p for p in network.projections if p.plasticity is not None]
         self._w = {p.name: np.array(p.weights, dtype=float) for p in self._plastic}
         self.timings: dict[str, float] = {}
-        cache = cache_root(cache_dir) / "brian2"
+        self._cache = cache_root(cache_dir) / "brian2"
+        self._chunk = int(chunk_steps or (8192 if target == "cpp_standalone" else 65536))
+        self._bins: dict[bool, _Binary] = {}
         t0 = time.perf_counter()
         b2.prefs.logging.file_log = False
         b2.prefs.logging.delete_log_on_exit = True
-        b2.prefs.codegen.cpp.extra_compile_args_gcc = ["-w", "-O3", "-std=c++11"]  # no -ffast-math: IEEE order
+        b2.prefs.codegen.cpp.extra_compile_args_gcc = ["-w", "-O2", "-std=c++11"]  # no -ffast-math: IEEE order
         if target == "cpp_standalone":
-            self._compile_standalone(b2, cache, chunk_steps)
+            self._binary(history=False)
         else:
-            b2.prefs.codegen.runtime.cython.cache_dir = str(cache / "cython")
+            b2.prefs.codegen.runtime.cython.cache_dir = str(self._cache / "cython")
             b2.prefs.codegen.runtime.cython.multiprocess_safe = True
             b2.set_device("runtime")
             b2.prefs.codegen.target = target
-            self._build = _Build(b2, network, standalone=False, chunk=0)
-            self._build.network.run(0 * b2.second, namespace={})  # generate (and for cython compile) every code object now
+            self._build = _Build(b2, network, self._layout, self._chunk)
+            self._build.network.run(0 * b2.second, namespace={})  # generate (cython: compile) the code now
         self.timings["compile_s"] = time.perf_counter() - t0
 
     # weights -------------------------------------------------------------------------------------------
@@ -260,6 +281,25 @@ class CompiledBrian2:
                 raise RankorderError(f"set_weights: {name!r} needs shape {self._w[name].shape}, got {w.shape}")
             self._w[name] = w * self.network.projection(name).mask
 
+    def _plastic_arrays(self, learn: dict[str, bool]) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
+        """Per plastic Synapses object: (weights, learning switch) of every synapse, in creation order."""
+        out = {}
+        for key, projs in self._layout.groups.items():
+            if not key[1]:
+                continue
+            w, on = [], []
+            for pr in projs:
+                _, _, ii, jj = self._layout.where[pr.name]
+                w.append(self._w[pr.name][ii, jj])
+                on.append(np.full(len(ii), 1.0 if learn[pr.name] else 0.0))
+            out[key] = (np.concatenate(w), np.concatenate(on))
+        return out
+
+    def _store_weights(self, key, w: np.ndarray) -> None:
+        for pr in self._layout.groups[key]:
+            _, start, ii, jj = self._layout.where[pr.name]
+            self._w[pr.name][ii, jj] = w[start:start + len(ii)]
+
     # a run ---------------------------------------------------------------------------------------------
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
@@ -273,210 +313,215 @@ class CompiledBrian2:
         if any(learn.values()) and trials != 1:
             raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
         biases = run_biases(net, bias, trials)
-        if record_weights and self.target == "cpp_standalone" and self._plastic:
-            raise RankorderError("record_weights is not available on the Brian2 cpp_standalone target; "
-                                 "use --target numpy or cython")
+        lay = self._layout
         t0 = time.perf_counter()
-        spikes = {p.name: [] for p in net.populations}
+        spikes = []
         history = {p.name: [] for p in self._plastic} if record_weights else None
         for lo, hi in _segments(biases, trials):
-            seg = {name: r[lo:hi].reshape(-1, r.shape[2]) for name, r in rasters.items()}
-            bseg = {name: np.array(b[lo], dtype=float) for name, b in biases.items()}
-            if self.target == "cpp_standalone":
-                got = self._run_standalone(steps, (hi - lo) * steps, seg, learn, bseg)
-            else:
-                got = self._run_runtime(steps, (hi - lo) * steps, seg, learn, bseg, history)
-            for name, (gstep, idx) in got.items():
-                spikes[name].append(np.stack([lo + gstep // steps, gstep % steps, idx], axis=1))
+            stim = np.zeros(((hi - lo) * steps, max(lay.n_in, 1)))
+            for inp in net.inputs:
+                o = lay.offset[inp.name]
+                stim[:, o:o + inp.size] = rasters[inp.name][lo:hi].reshape(-1, inp.size)
+            bias_all = np.zeros(lay.n)
+            for p in net.populations:
+                bias_all[lay.offset[p.name]:lay.offset[p.name] + p.size] = biases[p.name][lo]
+            run = self._run_standalone if self.target == "cpp_standalone" else self._run_runtime
+            gstep, idx = run(steps, stim, bias_all, learn, history)
+            spikes.append((lo * steps + gstep, idx))
         self.timings["last_run_s"] = time.perf_counter() - t0
+        gstep = np.concatenate([a for a, _ in spikes])
+        idx = np.concatenate([b for _, b in spikes])
         out = {}
         for p in net.populations:
-            s = np.concatenate(spikes[p.name]) if spikes[p.name] else np.zeros((0, 3), dtype=np.int64)
-            s = s.astype(np.int64)
-            out[p.name] = s[np.lexsort((s[:, 2], s[:, 1], s[:, 0]))] if len(s) else s.reshape(0, 3)
+            o = lay.offset[p.name]
+            sel = (idx >= o) & (idx < o + p.size)
+            s = np.stack([gstep[sel] // steps, gstep[sel] % steps, idx[sel] - o], axis=1).astype(np.int64)
+            out[p.name] = s[np.lexsort((s[:, 2], s[:, 1], s[:, 0]))]
         for name, r in rasters.items():
             out[name] = spikes_from_raster(r)
         hist = None
         if history is not None:
-            hist = {name: np.concatenate(h) if h else np.empty((0,) + self._w[name].shape)
-                    for name, h in history.items()}
+            hist = {name: np.concatenate(h) for name, h in history.items()}
         return Result(net, steps, trials, out, self.weights, hist, backend="brian2", settings=dict(self.settings))
 
-    # runtime targets -----------------------------------------------------------------------------------
-    def _run_runtime(self, steps, total, seg, learn, bseg, history):
+    # runtime targets: one Network, run chunk after chunk ---------------------------------------------------
+    def _run_runtime(self, steps, stim, bias_all, learn, history):
         b2 = self._b2
         bd = self._build
         b2.set_device("runtime")
         b2.prefs.codegen.target = self.target
         dt = self.network.dt
+        total = stim.shape[0]
         g0 = int(round(float(bd.network.t_) / dt))
-        koff = (-g0) % steps
-        for name, g in bd.groups.items():
-            g.koff = koff
-            g.L = steps
-            g.bias = bseg[name]
-        for p in self._plastic:
-            s = bd.syn[p.name]
-            s.skoff, s.sL, s.n_active = koff, steps, g0 + total
-            s.learn = 1.0 if learn[p.name] else 0.0
-            ii, jj = bd.index[p.name]
-            s.w = self._w[p.name][ii, jj]
-        for name, g in bd.inputs.items():
-            kk, idx = np.nonzero(seg[name])
-            g.set_spikes(idx, (g0 + kk) * dt * b2.second)
-        n_before = {name: m.num_spikes for name, m in bd.mon.items()}
+        bd.group.koff = (-g0) % steps
+        bd.group.L = steps
+        bd.group.bias = bias_all
+        for key, (w, on) in self._plastic_arrays(learn).items():
+            s = bd.syn[key]
+            s.skoff, s.sL, s.n_active = (-g0) % steps, steps, g0 + total
+            s.w, s.learn = w, on
+        n_before = bd.monitor.num_spikes
         monitors = []
         if history is not None:
-            for p in self._plastic:
-                sm = b2.StateMonitor(bd.syn[p.name], "w", record=True, when="end", order=10**6)
-                monitors.append((p.name, sm))
-                bd.network.add(sm)
-        bd.network.run(total * dt * b2.second, namespace={})
-        for name, sm in monitors:
-            ii, jj = bd.index[name]
-            w = np.zeros((total,) + self._w[name].shape)
-            w[:, ii, jj] = np.asarray(sm.w_).T
-            history[name].append(w)
+            for key, s in bd.syn.items():
+                if key[1]:
+                    sm = b2.StateMonitor(s, "w", record=True, when="end", order=10**6)
+                    monitors.append((key, sm))
+                    bd.network.add(sm)
+        C = self._chunk
+        hist_rows = {key: [] for key, _ in monitors}
+        for o in range(0, total, C):
+            n = min(C, total - o)
+            bd.stim.values[:] = 0.0
+            bd.stim.values[:n] = stim[o:o + n]
+            bd.group.t0 = (g0 + o) * dt * b2.second
+            bd.network.run(n * dt * b2.second, namespace={})
+        for key, sm in monitors:
+            hist_rows[key] = np.asarray(sm.w_).T  # (steps, synapses)
             bd.network.remove(sm)
-        for p in self._plastic:
-            ii, jj = bd.index[p.name]
-            self._w[p.name][ii, jj] = np.asarray(bd.syn[p.name].w_)
-        got = {}
-        for name, m in bd.mon.items():
-            n0 = n_before[name]
-            idx = np.asarray(m.i[n0:], dtype=np.int64)
-            gstep = np.rint(np.asarray(m.t_[n0:]) / dt).astype(np.int64) - g0
-            got[name] = (gstep, idx)
-        return got
+        for key, s in bd.syn.items():
+            if key[1]:
+                self._store_weights(key, np.asarray(s.w_))
+        if history is not None:
+            self._append_history(history, hist_rows)
+        idx = np.asarray(bd.monitor.i[n_before:], dtype=np.int64)
+        gstep = np.rint(np.asarray(bd.monitor.t_[n_before:]) / dt).astype(np.int64) - g0
+        return gstep, idx
 
-    # cpp_standalone ------------------------------------------------------------------------------------
-    def _compile_standalone(self, b2, cache: Path, chunk: int):
+    def _append_history(self, history, rows: dict) -> None:
+        for key, r in rows.items():
+            for pr in self._layout.groups[key]:
+                _, start, ii, jj = self._layout.where[pr.name]
+                w = np.zeros((r.shape[0],) + self._w[pr.name].shape)
+                w[:, ii, jj] = r[:, start:start + len(ii)]
+                history[pr.name].append(w)
+
+    # cpp_standalone: one binary, executed chunk after chunk ----------------------------------------------
+    def _binary(self, history: bool) -> "_Binary":
+        """The standalone binary (built once; a second one, recording weights every step, only if asked)."""
+        if history not in self._bins:
+            t0 = time.perf_counter()
+            self._bins[history] = _Binary(self._b2, self.network, self._layout, self._cache, self._chunk, history)
+            self.timings["compile_history_s" if history else "compile_s"] = time.perf_counter() - t0
+        return self._bins[history]
+
+    def _run_standalone(self, steps, stim, bias_all, learn, history):
+        net = self.network
+        bn = self._binary(history is not None)
+        C = bn.chunk
+        total = stim.shape[0]
+        steps_out, idx_out = [], []
+        hist_rows = {key: [] for key in bn.files["history"]}
+        with tempfile.TemporaryDirectory(prefix="run-", dir=bn.project) as tmp:
+            tmp = Path(tmp)
+            res = [tmp / "r0", tmp / "r1"]
+            f = tmp / "bias.dat"
+            bias_all.astype(np.float64).tofile(f)
+            fixed = [f"neurons.bias={f}", f"neurons.L={steps}"]
+            w_files = {}
+            for key, (w, on) in self._plastic_arrays(learn).items():
+                sname = bn.names[key]
+                w_files[key] = tmp / f"w_{sname}.dat"
+                w.astype(np.float64).tofile(w_files[key])
+                f = tmp / f"learn_{sname}.dat"
+                on.astype(np.float64).tofile(f)
+                fixed += [f"{sname}.learn={f}", f"{sname}.sL={steps}"]
+            prev = None
+            for c, o in enumerate(range(0, total, C)):
+                n = min(C, total - o)
+                vals = np.zeros((C, stim.shape[1]))
+                vals[:n] = stim[o:o + n]
+                f = tmp / f"stim_{c % 2}.dat"
+                vals.tofile(f)
+                args = fixed + [f"stim.values={f}", f"neurons.koff={o % steps}"]
+                if prev is not None:  # carry the state across the chunk boundary
+                    args += [f"neurons.{v}={prev / fn}" for v, fn in bn.files["state"].items()]
+                for key, sname in bn.names.items():
+                    if not key[1]:
+                        continue
+                    files = bn.files["syn"][key]
+                    args += [f"{sname}.skoff={o % steps}", f"{sname}.n_active={n}",
+                             f"{sname}.w={w_files[key] if prev is None else prev / files['w']}"]
+                    if prev is not None:
+                        args += [f"{sname}.x={prev / files['x']}", f"{sname}.y={prev / files['y']}"]
+                out = res[c % 2]
+                bn.execute(args, out)
+                fi, ft = bn.files["monitor"]
+                idx = np.fromfile(out / fi, dtype=np.int32).astype(np.int64)
+                k = np.rint(np.fromfile(out / ft, dtype=np.float64) / net.dt).astype(np.int64)
+                keep = k < n
+                steps_out.append(k[keep] + o)
+                idx_out.append(idx[keep])
+                for key, fn in bn.files["history"].items():
+                    hist_rows[key].append(np.fromfile(out / fn, dtype=np.float64).reshape(C, -1)[:n])
+                prev = out
+            for key in bn.files["syn"]:
+                self._store_weights(key, np.fromfile(prev / bn.files["syn"][key]["w"], dtype=np.float64))
+        if history is not None:
+            self._append_history(history, {key: np.concatenate(r) for key, r in hist_rows.items()})
+        return np.concatenate(steps_out), np.concatenate(idx_out)
+
+
+class _Binary:
+    """One cpp_standalone build: a binary simulating ``chunk`` steps, and the file names of its variables."""
+
+    def __init__(self, b2, net: Network, layout: _Layout, cache: Path, chunk: int, history: bool):
         from brian2.devices import device_module
 
-        net = self.network
-        chunk = int(chunk)
-        if chunk < 1:
-            raise RankorderError(f"chunk_steps must be a positive integer, got {chunk}")
         from rankorder.model.fileformat import to_dict
 
         code = Path(__file__).read_bytes()  # the generated code depends on this module
-        key = hashlib.sha256(json.dumps([to_dict(net), chunk, b2.__version__], sort_keys=True, default=str).encode()
-                             + code).hexdigest()[:16]
-        project = cache / "standalone" / key
-        b2.set_device("cpp_standalone", directory=str(project), build_on_run=False)
+        key = hashlib.sha256(json.dumps([to_dict(net), chunk, history, b2.__version__], sort_keys=True,
+                                        default=str).encode() + code).hexdigest()[:16]
+        self.project = cache / "standalone" / key
+        self.chunk = chunk
+        b2.set_device("cpp_standalone", directory=str(self.project), build_on_run=False)
+        device = device_module.get_device()
         try:
-            device = device_module.get_device()
             device.reinit()
-            device.activate(directory=str(project), build_on_run=False)
-            bd = _Build(b2, net, standalone=True, chunk=chunk)
+            device.activate(directory=str(self.project), build_on_run=False)
+            bd = _Build(b2, net, layout, chunk)
+            recorders = {}
+            if history:
+                for key, s in bd.syn.items():
+                    if key[1]:
+                        recorders[key] = b2.StateMonitor(s, "w", record=True, when="end", order=10**6,
+                                                         name=f"{s.name}_w")
+                        bd.network.add(recorders[key])
             bd.network.run(chunk * net.dt * b2.second, namespace={})
-            device.build(directory=str(project), compile=True, run=False, with_output=False)
-
-            def fname(var):
-                return device.get_array_filename(var)
-
-            self._files = {
-                "lif": {name: {v: fname(g.variables[v]) for v in g.variables
-                               if v in ("u", "v", "ref_end", "bias", "koff", "L") or
-                               (v.startswith("b") and v[1:].isdigit())}
-                        for name, g in bd.groups.items()},
-                "mon": {name: (fname(m.variables["i"]), fname(m.variables["t"])) for name, m in bd.mon.items()},
-                "syn": {p.name: {v: fname(bd.syn[p.name].variables[v]) for v in ("w", "x", "y",
-                                                                                    "_synaptic_pre",
-                                                                                    "_synaptic_post")}
-                        for p in self._plastic},
+            device.build(directory=str(self.project), compile=True, run=False, with_output=False)
+            fname = device.get_array_filename
+            g = bd.group
+            self.files = {
+                "state": {v: fname(g.variables[v]) for v in g.variables
+                          if v in ("u", "v", "ref_end") or (v.startswith("b") and v[1:].isdigit())},
+                "monitor": (fname(bd.monitor.variables["i"]), fname(bd.monitor.variables["t"])),
+                "syn": {key: {v: fname(s.variables[v]) for v in ("w", "x", "y")}
+                        for key, s in bd.syn.items() if key[1]},
+                "history": {key: fname(m.variables["w"]) for key, m in recorders.items()},
+                "order": {key: (fname(s.variables["_synaptic_pre"]), fname(s.variables["_synaptic_post"]))
+                          for key, s in bd.syn.items()},
             }
-            self._names = {
-                "lif": {name: g.name for name, g in bd.groups.items()},
-                "syn": {p.name: bd.syn[p.name].name for p in self._plastic},
-                "timed": {name: ta.name for name, ta in bd.timed.items()},
-            }
-            self._slots = _delay_slots(net)
-            self._index = bd.index
-            self._project = project
-            self._chunk = chunk
-            self._checked_order = False
+            self.names = {key: s.name for key, s in bd.syn.items()}
+            self.expected = {key: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(net, key)) for key in bd.syn}
+            self._checked = False
         finally:
             device.reinit()
             b2.set_device("runtime")
 
-    def _exec(self, args: list[str], results: Path) -> None:
+    def execute(self, args: list[str], results: Path) -> None:
         results.mkdir(parents=True, exist_ok=True)
-        cmd = [str(self._project / "main"), "--results_dir", str(results) + os.sep] + args
-        r = subprocess.run(cmd, cwd=self._project, capture_output=True, text=True)
-        if r.returncode != 0:
+        cmd = [str(self.project / "main"), "--results_dir", str(results) + os.sep] + args
+        r = subprocess.run(cmd, cwd=self.project, capture_output=True, text=True)
+        if r.returncode != 0 or "Error" in r.stderr:
             raise RuntimeError(f"Brian2 standalone binary failed ({r.returncode}): {r.stderr[-2000:]}")
-
-    def _run_standalone(self, steps, total, seg, learn, bseg):
-        net = self.network
-        C = self._chunk
-        got = {p.name: ([], []) for p in net.populations}
-        with tempfile.TemporaryDirectory(prefix="run-", dir=self._project) as tmp:
-            tmp = Path(tmp)
-            res = [tmp / "r0", tmp / "r1"]
-            fixed = []
-            for name, gname in self._names["lif"].items():
-                f = tmp / f"bias_{gname}.dat"
-                np.ascontiguousarray(bseg[name], dtype=np.float64).tofile(f)
-                fixed += [f"{gname}.bias={f}", f"{gname}.L={steps}"]
-            for p in self._plastic:
-                sname = self._names["syn"][p.name]
-                fixed += [f"{sname}.learn={1.0 if learn[p.name] else 0.0!r}", f"{sname}.sL={steps}"]
-            w_files = {}
-            for p in self._plastic:
-                ii, jj = self._index[p.name]
-                f = tmp / f"w_{p.name}.dat"
-                np.ascontiguousarray(self._w[p.name][ii, jj], dtype=np.float64).tofile(f)
-                w_files[p.name] = f
-            prev = None
-            for c, o in enumerate(range(0, total, C)):
-                n = min(C, total - o)
-                args = list(fixed)
-                for name, tname in self._names["timed"].items():
-                    vals = np.zeros((C, seg[name].shape[1]))
-                    vals[:n] = seg[name][o:o + n]
-                    f = tmp / f"stim_{tname}_{c % 2}.dat"
-                    vals.tofile(f)
-                    args.append(f"{tname}.values={f}")
-                for name, gname in self._names["lif"].items():
-                    args.append(f"{gname}.koff={o % steps}")
-                    if prev is not None:  # carry the state across the chunk boundary
-                        for v, fn in self._files["lif"][name].items():
-                            if v in ("u", "v", "ref_end") or (v.startswith("b") and v[1:].isdigit()):
-                                args.append(f"{gname}.{v}={prev / fn}")
-                for p in self._plastic:
-                    sname = self._names["syn"][p.name]
-                    files = self._files["syn"][p.name]
-                    args += [f"{sname}.skoff={o % steps}", f"{sname}.n_active={n}"]
-                    args.append(f"{sname}.w={w_files[p.name] if prev is None else prev / files['w']}")
-                    if prev is not None:
-                        args += [f"{sname}.x={prev / files['x']}", f"{sname}.y={prev / files['y']}"]
-                out = res[c % 2]
-                self._exec(args, out)
-                if not self._checked_order:
-                    self._check_synapse_order(out)
-                for name, (fi, ft) in self._files["mon"].items():
-                    idx = np.fromfile(out / fi, dtype=np.int32).astype(np.int64)
-                    k = np.rint(np.fromfile(out / ft, dtype=np.float64) / net.dt).astype(np.int64)
-                    keep = k < n
-                    got[name][0].append(k[keep] + o)
-                    got[name][1].append(idx[keep])
-                prev = out
-            for p in self._plastic:
-                ii, jj = self._index[p.name]
-                self._w[p.name][ii, jj] = np.fromfile(prev / self._files["syn"][p.name]["w"], dtype=np.float64)
-        return {name: (np.concatenate(a) if a else np.zeros(0, np.int64), np.concatenate(b) if b else
-                       np.zeros(0, np.int64)) for name, (a, b) in got.items()}
-
-    def _check_synapse_order(self, out: Path) -> None:
-        for p in self._plastic:
-            ii, jj = self._index[p.name]
-            files = self._files["syn"][p.name]
-            pre = np.fromfile(out / files["_synaptic_pre"], dtype=np.int32)
-            post = np.fromfile(out / files["_synaptic_post"], dtype=np.int32)
-            if not (np.array_equal(pre, ii) and np.array_equal(post, jj)):
-                raise RuntimeError(f"Brian2 standalone created the synapses of {p.name!r} in another order")
-        self._checked_order = True
+        if not self._checked:  # the synapses must exist in the order the weights are passed in
+            for key, (fpre, fpost) in self.files["order"].items():
+                pre = np.fromfile(results / fpre, dtype=np.int32)
+                post = np.fromfile(results / fpost, dtype=np.int32)
+                if not (np.array_equal(pre, self.expected[key][0]) and np.array_equal(post, self.expected[key][1])):
+                    raise RuntimeError(f"Brian2 standalone created the synapses of {self.names[key]} in another order")
+            self._checked = True
 
 
 class Brian2Backend:
@@ -491,10 +536,10 @@ class Brian2Backend:
         target = settings.get("target") or "numpy"
         if target not in TARGETS:
             raise RankorderError(f"backend 'brian2': target must be one of {TARGETS}, got {target!r}")
-        chunk = settings.get("chunk_steps", 8192)
-        if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        chunk = settings.get("chunk_steps")
+        if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1):
             raise RankorderError(f"backend 'brian2': chunk_steps must be a positive integer, got {chunk!r}")
-        return CompiledBrian2(network, target, settings.get("cache_dir"), int(chunk))
+        return CompiledBrian2(network, target, settings.get("cache_dir"), chunk)
 
 
 BACKEND = Brian2Backend()
