@@ -12,4 +12,7 @@ EXACT_WEIGHT_RTOL = 1e-9
 CONFIGS = [
     # id,      backend,  settings, level,   tolerances, scenarios
     ("numpy", "numpy", {}, "exact", {}, "all"),
+    ("brian2-numpy", "brian2", {"target": "numpy"}, "exact", {}, "all"),
+    ("brian2-cython", "brian2", {"target": "cython"}, "exact", {}, "small"),
+    ("brian2-cpp_standalone", "brian2", {"target": "cpp_standalone"}, "exact", {}, "small"),
 ]

@@ -140,6 +140,8 @@ class _Layout:
         self.slots = max([pr.delay for pr in net.projections], default=1)
         self.groups: dict[tuple[int, bool], list] = {}  # (delay, plastic) -> projections
         for pr in net.projections:
+            if not pr.mask.any():
+                continue  # no synapse: nothing to simulate (a plastic one keeps its all-zero weights)
             self.groups.setdefault((pr.delay, pr.plasticity is not None), []).append(pr)
         self.where = {}  # projection -> (group key, first synapse, local pre indices, local post indices)
         for key, projs in self.groups.items():

@@ -1,0 +1,122 @@
+"""Brian2 backend specifics: settings, chunked runs, per-trial biases, caches, the registry and `rankorder backends`."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rankorder import backends
+from rankorder.backends.numpy import BACKEND as REFERENCE
+from rankorder.errors import BackendUnavailable, RankorderError
+from tests.conformance import scenarios
+from tests.conformance.compare import assert_exact, run_all
+from tests.conformance.levels import CONFIGS
+
+brian2 = pytest.importorskip("brian2")
+B2 = backends.get("brian2")
+
+
+def _no_history(runs):
+    return [dict(r, record_weights=False) for r in runs]
+
+
+@pytest.mark.parametrize("bad, fragment", [
+    ({"target": "gpu"}, "target must be one of"),
+    ({"speed": 1}, "takes settings"),
+    ({"target": "numpy", "chunk_steps": 0}, "chunk_steps must be a positive integer"),
+])
+def test_bad_settings(bad, fragment):
+    net, _ = scenarios.single_lif()
+    with pytest.raises(RankorderError, match=fragment):
+        B2.compile(net, **bad)
+
+
+def test_bad_run_arguments():
+    net, runs = scenarios.stdp_pairs()
+    c = B2.compile(net, target="numpy")
+    with pytest.raises(RankorderError, match="steps must be a positive integer"):
+        c.run(0)
+    two = {k: np.concatenate([v, v]) for k, v in runs[0]["stimulus"].items()}
+    with pytest.raises(RankorderError, match="learning runs take one trial"):
+        c.run(40, two, learning=True)
+    with pytest.raises(RankorderError, match="not a plastic projection"):
+        c.set_weights({"t": np.zeros((2, 2))})
+
+
+def test_chunks_per_trial_bias_and_weight_history_numpy_target():
+    """A run cut into 7-step chunks, trials with different biases, and weights recorded every step."""
+    net, runs = scenarios.stdp_pairs()
+    ref = REFERENCE.compile(net)
+    got = B2.compile(net, target="numpy", chunk_steps=7)
+    for r in runs:
+        a, b = ref.run(**r), got.run(**r)
+        assert_exact(a, b, "stdp_pairs chunked")
+    hist_ref, hist_got = ref.run(**runs[0]).weight_history, got.run(**runs[0]).weight_history
+    np.testing.assert_allclose(hist_got["w"], hist_ref["w"], rtol=1e-9, atol=1e-12)
+    assert np.ptp(hist_ref["w"][:, 0, 0]) > 0  # the history really moves
+    net, runs = scenarios.delays_and_inhibition()
+    bias = {"b": np.array([[0.0, 0.05], [0.3, 0.0], [0.0, 0.05]])}  # trial 1 differs
+    a = REFERENCE.compile(net).run(**runs[0], bias=bias)
+    b = B2.compile(net, target="numpy", chunk_steps=9).run(**runs[0], bias=bias)
+    assert_exact(a, b, "per-trial bias")
+    assert a.counts("b")[1].sum() != a.counts("b")[0].sum()  # the biases matter
+
+
+@pytest.mark.parametrize("scenario", ["delays_and_inhibition", "stdp_pairs"])
+def test_standalone_chunk_boundaries(scenario):
+    """State, delayed spikes and learning carried across executions of the standalone binary."""
+    net, runs = scenarios.ALL[scenario]()
+    runs = _no_history(runs)
+    refs = run_all(REFERENCE, {}, net, runs)
+    gots = run_all(B2, {"target": "cpp_standalone", "chunk_steps": 16}, net, runs)
+    for r, g in zip(refs, gots):
+        assert_exact(r, g, f"{scenario} in 16-step chunks")
+
+
+def test_standalone_build_lives_in_the_project_cache():
+    net, runs = scenarios.single_lif()
+    c = B2.compile(net, target="cpp_standalone")
+    project = c._bins[False].project
+    root = B2_cache_root()
+    assert root in project.parents and (project / "main").exists()
+    assert Path.home() not in project.parents or root in project.parents
+    again = B2.compile(net, target="cpp_standalone")  # the same network: the cached binary
+    assert again._bins[False].project == project
+    assert again.timings["compile_s"] < c.timings["compile_s"] or again.timings["compile_s"] < 5
+
+
+def B2_cache_root():
+    from rankorder.backends.brian2.simulator import cache_root
+
+    return cache_root() / "brian2"
+
+
+from pathlib import Path  # noqa: E402
+
+
+def test_configs_levels_match_backends():
+    for cid, name, _, level, _, _ in CONFIGS:
+        assert level == backends.get(name).conformance, cid
+
+
+def test_missing_package_names_what_to_install(monkeypatch):
+    monkeypatch.setitem(backends.REGISTRY, "ghost", ("rankorder.backends.ghost", "no_such_package_xyz",
+                                                     "no-such-package"))
+    with pytest.raises(BackendUnavailable, match="pip install no-such-package"):
+        backends.get("ghost")
+    from rankorder.commands.backends import backend_table
+
+    rows = {r["name"]: r for r in backend_table()}
+    assert rows["ghost"]["available"] is False and rows["ghost"]["install"] == "pip install no-such-package"
+    assert rows["brian2"]["available"] and rows["brian2"]["conformance"] == "exact"
+
+
+def test_backends_command_lists_every_backend():
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2] / "src"))
+    p = subprocess.run([sys.executable, "-m", "rankorder", "backends"], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    for name in backends.names():
+        assert any(line.startswith(name + " ") for line in p.stdout.splitlines()), p.stdout
+    assert "brian2" in p.stdout and "target" in p.stdout
