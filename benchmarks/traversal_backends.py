@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import sys
 import tempfile
@@ -49,8 +50,10 @@ def measure(name: str, settings: dict, data) -> dict:
     net = traversal_network(train_x.shape[2], 2, contacts=train_x.shape[1])
     t0 = time.perf_counter()
     c0 = time.process_time()
+    k0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     compiled = backends.get(name).compile(net, **settings)
     t1 = time.perf_counter()
+    k1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     steps = {"n": 0}
     run = compiled.run
 
@@ -66,6 +69,7 @@ def measure(name: str, settings: dict, data) -> dict:
     return {"backend": name, "settings": {k: str(v) for k, v in settings.items()},
             "compile_s": t1 - t0, "run_s": t2 - t1, "total_s": t2 - t0,
             "cpu_s_this_process": time.process_time() - c0,
+            "cpu_s_child_processes_compile": (k1.ru_utime + k1.ru_stime) - (k0.ru_utime + k0.ru_stime),
             "simulated_steps": steps["n"], "steps_per_s": steps["n"] / (t2 - t1),
             "accuracy": float(np.mean(pred == test_y)), "_pred": pred, "_weights": compiled.weights}
 

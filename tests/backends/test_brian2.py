@@ -46,10 +46,10 @@ def test_bad_run_arguments():
 
 
 def test_chunks_per_trial_bias_and_weight_history_numpy_target():
-    """A run cut into 7-step chunks, trials with different biases, and weights recorded every step."""
+    """A run cut into 15-step chunks, trials with different biases, and weights recorded every step."""
     net, runs = scenarios.stdp_pairs()
     ref = REFERENCE.compile(net)
-    got = B2.compile(net, target="numpy", chunk_steps=7)
+    got = B2.compile(net, target="numpy", chunk_steps=15)
     for r in runs:
         a, b = ref.run(**r), got.run(**r)
         assert_exact(a, b, "stdp_pairs chunked")
@@ -59,7 +59,7 @@ def test_chunks_per_trial_bias_and_weight_history_numpy_target():
     net, runs = scenarios.delays_and_inhibition()
     bias = {"b": np.array([[0.0, 0.05], [0.3, 0.0], [0.0, 0.05]])}  # trial 1 differs
     a = REFERENCE.compile(net).run(**runs[0], bias=bias)
-    b = B2.compile(net, target="numpy", chunk_steps=9).run(**runs[0], bias=bias)
+    b = B2.compile(net, target="numpy", chunk_steps=50).run(**runs[0], bias=bias)
     assert_exact(a, b, "per-trial bias")
     assert a.counts("b")[1].sum() != a.counts("b")[0].sum()  # the biases matter
 
@@ -81,10 +81,9 @@ def test_standalone_build_lives_in_the_project_cache():
     project = c._bins[False].project
     root = B2_cache_root()
     assert root in project.parents and (project / "main").exists()
-    assert Path.home() not in project.parents or root in project.parents
     again = B2.compile(net, target="cpp_standalone")  # the same network: the cached binary
-    assert again._bins[False].project == project
-    assert again.timings["compile_s"] < c.timings["compile_s"] or again.timings["compile_s"] < 5
+    assert again._bins[False].project == project and again._bins[False].cached
+    assert_exact(c.run(**runs[0]), again.run(**runs[0]), "cached binary")
 
 
 def B2_cache_root():

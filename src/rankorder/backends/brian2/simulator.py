@@ -41,6 +41,7 @@ import numpy as np
 
 from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
 from rankorder.errors import RankorderError
+from rankorder.io import write_json
 from rankorder.model import Network, check_stimulus
 
 TARGETS = ("numpy", "cython", "cpp_standalone")
@@ -464,12 +465,29 @@ class CompiledBrian2:
         return np.concatenate(steps_out), np.concatenate(idx_out)
 
 
+def _keyed(d):
+    """Synapse-group keys (delay, plastic) as strings, for the manifest of a standalone build."""
+    if isinstance(d, dict):
+        return {(f"{k[0]}|{int(k[1])}" if isinstance(k, tuple) else k): _keyed(v) for k, v in d.items()}
+    return d
+
+
+def _unkeyed(d):
+    if isinstance(d, dict):
+        out = {}
+        for k, v in d.items():
+            if "|" in k:
+                a, b = k.split("|")
+                k = (int(a), bool(int(b)))
+            out[k] = _unkeyed(v)
+        return out
+    return tuple(d) if isinstance(d, list) else d
+
+
 class _Binary:
     """One cpp_standalone build: a binary simulating ``chunk`` steps, and the file names of its variables."""
 
     def __init__(self, b2, net: Network, layout: _Layout, cache: Path, chunk: int, history: bool):
-        from brian2.devices import device_module
-
         from rankorder.model.fileformat import to_dict
 
         code = Path(__file__).read_bytes()  # the generated code depends on this module
@@ -477,12 +495,30 @@ class _Binary:
                                         default=str).encode() + code).hexdigest()[:16]
         self.project = cache / "standalone" / key
         self.chunk = chunk
+        self.expected = {k: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(net, k)) for k in layout.groups}
+        self._checked = False
+        manifest = self.project / "rankorder-manifest.json"
+        self.project.parent.mkdir(parents=True, exist_ok=True)
+        from brian2.utils.filelock import FileLock
+
+        with FileLock(str(self.project) + ".lock"):
+            if not (manifest.exists() and (self.project / "main").exists()):
+                self._build(b2, net, layout, history)
+                write_json(manifest, {"files": _keyed(self.files), "names": _keyed(self.names)})
+            m = json.loads(manifest.read_text())
+        self.files = _unkeyed(m["files"])
+        self.names = _unkeyed(m["names"])
+        self.cached = not hasattr(self, "_built")  # True: an earlier build of the same network was reused
+
+    def _build(self, b2, net: Network, layout: _Layout, history: bool) -> None:
+        from brian2.devices import device_module
+
         b2.set_device("cpp_standalone", directory=str(self.project), build_on_run=False)
         device = device_module.get_device()
         try:
             device.reinit()
             device.activate(directory=str(self.project), build_on_run=False)
-            bd = _Build(b2, net, layout, chunk)
+            bd = _Build(b2, net, layout, self.chunk)
             recorders = {}
             if history:
                 for key, s in bd.syn.items():
@@ -490,7 +526,7 @@ class _Binary:
                         recorders[key] = b2.StateMonitor(s, "w", record=True, when="end", order=10**6,
                                                          name=f"{s.name}_w")
                         bd.network.add(recorders[key])
-            bd.network.run(chunk * net.dt * b2.second, namespace={})
+            bd.network.run(self.chunk * net.dt * b2.second, namespace={})
             device.build(directory=str(self.project), compile=True, run=False, with_output=False)
             fname = device.get_array_filename
             g = bd.group
@@ -505,8 +541,7 @@ class _Binary:
                           for key, s in bd.syn.items()},
             }
             self.names = {key: s.name for key, s in bd.syn.items()}
-            self.expected = {key: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(net, key)) for key in bd.syn}
-            self._checked = False
+            self._built = True
         finally:
             device.reinit()
             b2.set_device("runtime")
