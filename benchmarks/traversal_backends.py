@@ -65,11 +65,13 @@ def measure(name: str, settings: dict, data) -> dict:
     compiled.run = counting_run
     result = train_and_test(compiled, train_x, train_y, test_x)
     t2 = time.perf_counter()
+    k2 = resource.getrusage(resource.RUSAGE_CHILDREN)
     pred = result.decisions()
     return {"backend": name, "settings": {k: str(v) for k, v in settings.items()},
             "compile_s": t1 - t0, "run_s": t2 - t1, "total_s": t2 - t0,
             "cpu_s_this_process": time.process_time() - c0,
             "cpu_s_child_processes_compile": (k1.ru_utime + k1.ru_stime) - (k0.ru_utime + k0.ru_stime),
+            "cpu_s_child_processes_run": (k2.ru_utime + k2.ru_stime) - (k1.ru_utime + k1.ru_stime),
             "simulated_steps": steps["n"], "steps_per_s": steps["n"] / (t2 - t1),
             "accuracy": float(np.mean(pred == test_y)), "_pred": pred, "_weights": compiled.weights}
 
