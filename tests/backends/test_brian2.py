@@ -64,6 +64,7 @@ def test_chunks_per_trial_bias_and_weight_history_numpy_target():
     assert a.counts("b")[1].sum() != a.counts("b")[0].sum()  # the biases matter
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["delays_and_inhibition", "stdp_pairs"])
 def test_standalone_chunk_boundaries(scenario):
     """State, delayed spikes and learning carried across executions of the standalone binary."""
