@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,20 +81,17 @@ def test_standalone_build_lives_in_the_project_cache():
     net, runs = scenarios.single_lif()
     c = B2.compile(net, target="cpp_standalone")
     project = c._bins[False].project
-    root = B2_cache_root()
+    root = _cache_root()
     assert root in project.parents and (project / "main").exists()
     again = B2.compile(net, target="cpp_standalone")  # the same network: the cached binary
     assert again._bins[False].project == project and again._bins[False].cached
     assert_exact(c.run(**runs[0]), again.run(**runs[0]), "cached binary")
 
 
-def B2_cache_root():
+def _cache_root():
     from rankorder.backends.brian2.simulator import cache_root
 
     return cache_root() / "brian2"
-
-
-from pathlib import Path  # noqa: E402
 
 
 def test_configs_levels_match_backends():
