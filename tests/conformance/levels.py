@@ -26,6 +26,9 @@ CONFIGS = [
     ("lava-fixed", "lava", {"precision": "fixed"}, "exact", {}, "small"),
     ("pynn-nest", "pynn", {"simulator": "nest"}, "statistical", PYNN_TOLERANCES, "small"),
     ("pynn-brian2", "pynn", {"simulator": "brian2"}, "statistical", PYNN_TOLERANCES, "small"),
+    ("brian2-numpy", "brian2", {"target": "numpy"}, "exact", {}, "all"),
+    ("brian2-cython", "brian2", {"target": "cython"}, "exact", {}, "small"),
+    ("brian2-cpp_standalone", "brian2", {"target": "cpp_standalone"}, "exact", {}, "small"),
 ]
 
 #: id -> settings of the reference a row is compared with (default: the float reference)

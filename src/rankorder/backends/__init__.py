@@ -17,6 +17,7 @@ REGISTRY: dict[str, tuple[str, str | None, str | None]] = {
     "numpy": ("rankorder.backends.numpy", None, None),
     "lava": ("rankorder.backends.lava", "lava", "lava-nc==0.10.0"),
     "pynn": ("rankorder.backends.pynn", "pyNN", "PyNN neo nest-simulator brian2"),
+    "brian2": ("rankorder.backends.brian2", "brian2", "brian2>=2.7"),
 }
 
 
