@@ -133,21 +133,23 @@ def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONSTARTUP",)}
     env.update(HOME=str(home), MPLCONFIGDIR=str(home / "mpl"), XDG_CONFIG_HOME=str(home / ".config"),
                XDG_CACHE_HOME=str(home / ".cache"))
-    p = subprocess.run([sys.executable, str(out / SCRIPT), "--map-only"], cwd=work, env=env, capture_output=True,
-                       text=True, timeout=timeout)
-    io.write_text(out / "reports" / "spynnaker.log", p.stdout + p.stderr)
-    if p.returncode != 0:
-        tail = (p.stderr or p.stdout).strip().splitlines()[-1:] or ["(no output)"]
-        raise RankorderError(f"sPyNNaker could not map the network on a virtual board: {tail[0]} "
-                             f"(log: {out / 'reports' / 'spynnaker.log'})")
-    runs = sorted(work.glob("reports/*/run_1"))
-    if not runs:
-        raise RankorderError(f"sPyNNaker mapped the network but wrote no reports (log: {out / 'reports'})")
-    dest = out / "reports" / "run_1"
-    if dest.exists():
-        shutil.rmtree(dest)
-    shutil.copytree(runs[-1], dest, ignore=shutil.ignore_patterns("data_spec_text_files", "*.sqlite3"))
-    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        p = subprocess.run([sys.executable, str(out / SCRIPT), "--map-only"], cwd=work, env=env, capture_output=True,
+                           text=True, timeout=timeout)
+        io.write_text(out / "reports" / "spynnaker.log", p.stdout + p.stderr)
+        if p.returncode != 0:
+            tail = (p.stderr or p.stdout).strip().splitlines()[-1:] or ["(no output)"]
+            raise RankorderError(f"sPyNNaker could not map the network on a virtual board: {tail[0]} "
+                                 f"(log: {out / 'reports' / 'spynnaker.log'})")
+        runs = sorted(work.glob("reports/*/run_1"))
+        if not runs:
+            raise RankorderError(f"sPyNNaker mapped the network but wrote no reports (log: {out / 'reports'})")
+        dest = out / "reports" / "run_1"
+        if dest.exists():
+            shutil.rmtree(dest)
+        shutil.copytree(runs[-1], dest, ignore=shutil.ignore_patterns("data_spec_text_files", "*.sqlite3"))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     return dest
 
 
