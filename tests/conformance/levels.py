@@ -41,3 +41,14 @@ REFERENCE_SETTINGS = {
 LEARNING_LEVELS = {
     "lava-fixed": ("statistical", {"count": 2, "first_step": 2, "weight_mean": 0.05}),
 }
+
+#: (id, scenario or "random") -> why the row does not meet its level there (measured, docs/backends.md).
+#: These run as non-strict xfails under `make test-all`: the tolerance stays, the deviation stays visible.
+_PYNN_LAG = ("each PyNN neuron answers one step after the reference's; the lag adds up through chains "
+             "(traversal_small's third layer is 2 steps late) and loops (random networks: up to 11 spikes)")
+KNOWN_DEVIATIONS = {
+    ("pynn-nest", "traversal_small"): _PYNN_LAG,
+    ("pynn-brian2", "traversal_small"): _PYNN_LAG,
+    ("pynn-nest", "random"): _PYNN_LAG + "; NEST also refuses some random constructs (du = 0 over trials)",
+    ("pynn-brian2", "random"): _PYNN_LAG,
+}

@@ -8,7 +8,7 @@ from rankorder import backends
 from rankorder.backends.numpy import BACKEND as REFERENCE
 from tests.conformance import scenarios
 from tests.conformance.compare import assert_level, run_all
-from tests.conformance.levels import CONFIGS, LEARNING_LEVELS, REFERENCE_SETTINGS
+from tests.conformance.levels import CONFIGS, KNOWN_DEVIATIONS, LEARNING_LEVELS, REFERENCE_SETTINGS
 
 
 def _params():
@@ -16,8 +16,14 @@ def _params():
     for cid, name, setts, level, tol, which in CONFIGS:
         for scen in scenarios.ALL:
             marks = [] if which == "all" or scen in scenarios.SMALL else [pytest.mark.slow]
+            marks += _known(cid, scen)
             out.append(pytest.param(cid, name, setts, level, tol, scen, id=f"{cid}-{scen}", marks=marks))
     return out
+
+
+def _known(cid, scen):
+    reason = KNOWN_DEVIATIONS.get((cid, scen))
+    return [pytest.mark.xfail(reason=reason, strict=False)] if reason else []
 
 
 def _backend(name):
@@ -43,8 +49,8 @@ def test_scenario(cid, name, setts, level, tol, scen):
     assert_level(level, tol, refs, gots, f"{name} {setts} {scen}")
 
 
-@pytest.mark.parametrize("cfg", [pytest.param(c, id=c[0], marks=[] if c[5] == "all" else [pytest.mark.slow])
-                                 for c in CONFIGS])
+@pytest.mark.parametrize("cfg", [pytest.param(c, id=c[0], marks=([] if c[5] == "all" else [pytest.mark.slow])
+                                              + _known(c[0], "random")) for c in CONFIGS])
 @settings(max_examples=6, deadline=None, suppress_health_check=list(HealthCheck))
 @given(seed=st.integers(0, 2**31 - 1), plastic=st.booleans())
 def test_random_networks(cfg, seed, plastic):
