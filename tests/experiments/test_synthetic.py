@@ -1,6 +1,5 @@
 """The paper's three experiments at reduced trial counts, with the accuracies they must reach."""
 
-import numpy as np
 import pytest
 
 from rankorder.experiments import lambda_, noise, traversal

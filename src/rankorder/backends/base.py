@@ -123,3 +123,35 @@ def run_biases(network: Network, bias: Mapping[str, np.ndarray] | None, trials: 
         except ValueError:
             raise RankorderError(f"bias for {name!r} must broadcast to ({trials}, {p.size}), got {b.shape}") from None
     return out
+
+
+def prepare_run(network: Network, steps: int, stimulus: Mapping[str, np.ndarray] | None,
+                learning: bool | Mapping[str, bool], bias: Mapping[str, np.ndarray] | None):
+    """Check one run's arguments, the same way for every backend.
+
+    Returns (steps, input rasters, trials, learning switches, per-population biases).
+    """
+    from rankorder.model import check_stimulus
+
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise RankorderError(f"steps must be a positive integer, got {steps!r}")
+    steps = int(steps)
+    rasters, trials = check_stimulus(network, stimulus, steps)
+    learn = learning_switches(network, learning)
+    if any(learn.values()) and trials != 1:
+        raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
+    return steps, rasters, trials, learn, run_biases(network, bias, trials)
+
+
+def checked_weights(network: Network, weights: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``set_weights``'s argument checked (plastic projections, shapes) and masked: {name: (pre, post)}."""
+    plastic = {p.name: p for p in network.plastic}
+    out = {}
+    for name, w in weights.items():
+        if name not in plastic:
+            raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
+        w = np.asarray(w, dtype=float)
+        if w.shape != plastic[name].shape:
+            raise RankorderError(f"set_weights: {name!r} needs shape {plastic[name].shape}, got {w.shape}")
+        out[name] = w * plastic[name].mask
+    return out

@@ -340,7 +340,6 @@ def compare(run_a: str | Path, run_b: str | Path, out: str | Path,
         raise RankorderError(f"--out must not be one of the compared run directories, got {str(out)!r}")
     profs = _profiles(extra_profiles)
     ma, mb = recount(a, profs), recount(b, profs)
-    A, B = f"A: {a.label}", f"B: {b.label}"
     blocks: list = [_h(1, "Run comparison"), _p(f"**A** = `{a.path}`, **B** = `{b.path}`.")]
     ra, rb = a.record, b.record
     rows = [[k, f"`{ra.get(k)}`", f"`{rb.get(k)}`"] for k in ("experiment", "backend", "settings", "seed")]

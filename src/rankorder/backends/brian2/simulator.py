@@ -39,10 +39,10 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
 from rankorder.errors import RankorderError
 from rankorder.io import write_json
-from rankorder.model import Network, check_stimulus
+from rankorder.model import Network
 
 TARGETS = ("numpy", "cython", "cpp_standalone")
 NO_RESET = 2**30  # reset interval standing for "no periodic reset" (kk never reaches it)
@@ -276,13 +276,8 @@ class CompiledBrian2:
         return {k: v.copy() for k, v in self._w.items()}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        for name, w in weights.items():
-            if name not in self._w:
-                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
-            w = np.asarray(w, dtype=float)
-            if w.shape != self._w[name].shape:
-                raise RankorderError(f"set_weights: {name!r} needs shape {self._w[name].shape}, got {w.shape}")
-            self._w[name] = w * self.network.projection(name).mask
+        for name, w in checked_weights(self.network, weights).items():
+            self._w[name] = w
 
     def _plastic_arrays(self, learn: dict[str, bool]) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
         """Per plastic Synapses object: (weights, learning switch) of every synapse, in creation order."""
@@ -308,14 +303,7 @@ class CompiledBrian2:
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
             record_weights: bool = False) -> Result:
         net = self.network
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
-        steps = int(steps)
-        rasters, trials = check_stimulus(net, stimulus, steps)
-        learn = learning_switches(net, learning)
-        if any(learn.values()) and trials != 1:
-            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
-        biases = run_biases(net, bias, trials)
+        steps, rasters, trials, learn, biases = prepare_run(net, steps, stimulus, learning, bias)
         lay = self._layout
         t0 = time.perf_counter()
         spikes = []

@@ -17,9 +17,9 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
 from rankorder.errors import RankorderError
-from rankorder.model import Network, check_stimulus
+from rankorder.model import Network
 
 PRECISIONS = {"floating": "floating_pt", "fixed": "fixed_pt"}
 MAX_BATCH = 64
@@ -211,13 +211,7 @@ class CompiledLava:
         return {name: self._to_model(name, w) for name, w in self._w.items()}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        for name, w in weights.items():
-            if name not in self._w:
-                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
-            w = np.asarray(w, dtype=float)
-            if w.shape != self._w[name].shape:
-                raise RankorderError(f"set_weights: {name!r} needs shape {self._w[name].shape}, got {w.shape}")
-            w = w * self.network.projection(name).mask
+        for name, w in checked_weights(self.network, weights).items():
             self._w[name] = w if self.quantised is None else self.quantised.weights_to_lava(name, w)
 
     def rule(self, proj):
@@ -253,14 +247,7 @@ class CompiledLava:
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
             record_weights: bool = False) -> Result:
         net = self.network
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
-        steps = int(steps)
-        rasters, trials = check_stimulus(net, stimulus, steps)
-        learn = learning_switches(net, learning)
-        if any(learn.values()) and trials != 1:
-            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
-        biases = run_biases(net, bias, trials)
+        steps, rasters, trials, learn, biases = prepare_run(net, steps, stimulus, learning, bias)
         history = {n: np.broadcast_to(w, (steps,) + w.shape).copy() for n, w in self.weights.items()} \
             if record_weights else None
         B = min(trials, self.max_batch)

@@ -27,9 +27,9 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
 from rankorder.errors import RankorderError
-from rankorder.model import Network, check_stimulus
+from rankorder.model import Network
 
 UNITY = 4096
 MAX_UV = 2 ** 23
@@ -84,25 +84,14 @@ class CompiledFixed:
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
         plastic = {p.spec.name: p for p in self._projs if p.stdp is not None}
-        for name, w in weights.items():
-            if name not in plastic:
-                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
-            w = np.asarray(w, dtype=float)
-            if w.shape != plastic[name].w.shape:
-                raise RankorderError(f"set_weights: {name!r} needs shape {plastic[name].w.shape}, got {w.shape}")
-            plastic[name].w = self.quantised.weights_to_lava(name, w * plastic[name].mask)
+        for name, w in checked_weights(self.network, weights).items():
+            plastic[name].w = self.quantised.weights_to_lava(name, w)
 
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
             record_weights: bool = False) -> Result:
         net, Q = self.network, self.quantised
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
-        rasters, trials = check_stimulus(net, stimulus, steps)
-        learn = learning_switches(net, learning)
-        if any(learn.values()) and trials != 1:
-            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
-        biases = run_biases(net, bias, trials)
+        steps, rasters, trials, learn, biases = prepare_run(net, steps, stimulus, learning, bias)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
         qp = [Q.pops[p.name] for p in pops]

@@ -31,10 +31,10 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
 from rankorder.errors import RankorderError
 from rankorder.backends.numpy import kernel
-from rankorder.model import Network, check_stimulus
+from rankorder.model import Network
 
 SPARSE_DENSITY = 0.25  # an explicit static projection at or below this density delivers through CSR rows
 
@@ -153,28 +153,16 @@ class CompiledNumpy:
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
         plastic = {p.spec.name: p for p in self._projs if p.stdp is not None}
-        for name, w in weights.items():
-            if name not in plastic:
-                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
-            w = np.asarray(w, dtype=float)
-            if w.shape != plastic[name].w.shape:
-                raise RankorderError(f"set_weights: {name!r} needs shape {plastic[name].w.shape}, got {w.shape}")
+        for name, w in checked_weights(self.network, weights).items():
             p = plastic[name]
-            p.w = w * p.mask
+            p.w = w
             p.clean = bool(np.all((p.w >= p.stdp.w_min) & (p.w <= p.stdp.w_max) | ~p.mask))
 
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
             learning: bool | Mapping[str, bool] = False, bias: Mapping[str, np.ndarray] | None = None,
             record_weights: bool = False) -> Result:
         net = self.network
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
-        steps = int(steps)
-        rasters, trials = check_stimulus(net, stimulus, steps)
-        learn = learning_switches(net, learning)
-        if any(learn.values()) and trials != 1:
-            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
-        biases = run_biases(net, bias, trials)
+        steps, rasters, trials, learn, biases = prepare_run(net, steps, stimulus, learning, bias)
         if self.engine == "c":
             return self._run_c(steps, rasters, trials, learn, biases, record_weights)
         pops = net.populations

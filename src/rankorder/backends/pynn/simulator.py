@@ -32,10 +32,10 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, learning_switches, run_biases, spikes_from_raster
+from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
 from rankorder.backends.pynn import translation as tr
 from rankorder.errors import BackendUnavailable, RankorderError
-from rankorder.model import Network, check_stimulus
+from rankorder.model import Network
 
 SIMULATORS = {"nest": "nest", "brian2": "brian2"}  # --simulator -> package needed
 SILENT_V = -1e9  # mV: held there during the inter-trial gap
@@ -113,13 +113,8 @@ class CompiledPyNN:
         return {k: v.copy() for k, v in self._w.items()}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        for name, w in weights.items():
-            if name not in self._w:
-                raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
-            w = np.asarray(w, dtype=float)
-            if w.shape != self._w[name].shape:
-                raise RankorderError(f"set_weights: {name!r} needs shape {self._w[name].shape}, got {w.shape}")
-            self._w[name] = w * self.network.projection(name).mask
+        for name, w in checked_weights(self.network, weights).items():
+            self._w[name] = w
 
     # run ----------------------------------------------------------------------------------------------
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
@@ -130,14 +125,8 @@ class CompiledPyNN:
 
     def _run(self, steps, stimulus, learning, bias) -> Result:
         net, sim, dt = self.network, self.sim, self.dt_ms
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise RankorderError(f"steps must be a positive integer, got {steps!r}")
         # record_weights: PyNN gives no per-step weights; weight_history stays None (docs/semantics.md: optional)
-        rasters, trials = check_stimulus(net, stimulus, steps)
-        learn = learning_switches(net, learning)
-        if any(learn.values()) and trials != 1:
-            raise RankorderError(f"learning runs take one trial (weights are shared), got {trials}")
-        biases = run_biases(net, bias, trials)
+        steps, rasters, trials, learn, biases = prepare_run(net, steps, stimulus, learning, bias)
         for name, b in biases.items():
             if trials > 1 and np.ptp(b, axis=0).max(initial=0) > 0:
                 raise RankorderError(f"backend 'pynn': bias for {name!r} differs between trials; give one (size,) "
