@@ -51,4 +51,8 @@ KNOWN_DEVIATIONS = {
     ("pynn-brian2", "traversal_small"): _PYNN_LAG,
     ("pynn-nest", "random"): _PYNN_LAG + "; NEST also refuses some random constructs (du = 0 over trials)",
     ("pynn-brian2", "random"): _PYNN_LAG,
+    ("pynn-nest", "refractory_and_reset"): "NEST can clear only the voltage: a reset population needs du = 1 or "
+                                           "dv = 1, and this scenario has du = 0, dv = 0.5 (refused by name)",
+    ("pynn-brian2", "refractory_and_reset"): "refractory neuron under a constant bias: first spikes 2 steps late "
+                                             "(the one-step lag plus IF_curr_exp's refractory clamp)",
 }
