@@ -54,5 +54,5 @@ KNOWN_DEVIATIONS = {
     ("pynn-nest", "refractory_and_reset"): "NEST can clear only the voltage: a reset population needs du = 1 or "
                                            "dv = 1, and this scenario has du = 0, dv = 0.5 (refused by name)",
     ("pynn-brian2", "refractory_and_reset"): "refractory neuron under a constant bias: first spikes 2 steps late "
-                                             "(the one-step lag plus IF_curr_exp's refractory clamp)",
+                                             "(measured; one step is the PyNN lag, the other is not isolated)",
 }
