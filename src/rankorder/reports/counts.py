@@ -12,6 +12,7 @@ from typing import Mapping
 
 import numpy as np
 
+from rankorder.backends.base import learning_switches
 from rankorder.errors import RankorderError
 from rankorder.model import Network
 
@@ -24,16 +25,6 @@ def _per_trial(s: np.ndarray, trials: int, weights: np.ndarray | None = None) ->
         return np.zeros(trials, dtype=np.int64)
     w = None if weights is None else weights[s[:, 2]]
     return np.rint(np.bincount(s[:, 0], weights=w, minlength=trials)).astype(np.int64)
-
-
-def _learning(network: Network, learning: bool | Mapping[str, bool]) -> dict[str, bool]:
-    names = [p.name for p in network.plastic]
-    if isinstance(learning, bool):
-        return {n: learning for n in names}
-    unknown = set(learning) - set(names)
-    if unknown:
-        raise RankorderError(f"learning names projections that are not plastic: {sorted(unknown)}")
-    return {n: bool(learning.get(n, False)) for n in names}
 
 
 def count_run(network: Network, spikes: Mapping[str, np.ndarray], trials: int, steps: int,
@@ -52,7 +43,7 @@ def count_run(network: Network, spikes: Mapping[str, np.ndarray], trials: int, s
         if s.size and (s[:, 0].max() >= trials or s[:, 1].max() >= steps or s[:, 2].max() >= network.size(name)):
             raise RankorderError(f"spikes of {name!r} fall outside ({trials} trials, {steps} steps, "
                                  f"{network.size(name)} neurons)")
-    learn = _learning(network, learning)
+    learn = learning_switches(network, learning)
     lif = {p.name for p in network.populations}
 
     pops: dict[str, dict] = {}
