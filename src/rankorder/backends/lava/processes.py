@@ -99,6 +99,18 @@ class _RankLifMixin(_RunControl):
         n = self.proc_params["reset_interval"]
         return bool(n) and k % n == self.proc_params["reset_offset"]
 
+    def _begin_step(self):
+        """Receive this step's input and apply the periodic reset; (None, k) outside the run (sends silence)."""
+        a_in = self.a_in.recv()
+        k = self._k()
+        if k < 0 or k >= self._steps:
+            self._silent()
+            return None, k
+        if self._reset_due(k):
+            self.u[:] = 0
+            self.v[:] = 0
+        return a_in, k
+
     def _silent(self):
         self.u[:] = 0
         self.v[:] = 0
@@ -114,13 +126,9 @@ class PyRankLifFloat(_RankLifMixin, AbstractPyLifModelFloat):
     ref_end: np.ndarray = LavaPyType(np.ndarray, int)
 
     def run_spk(self):
-        a_in = self.a_in.recv()
-        k = self._k()
-        if k < 0 or k >= self._steps:
-            return self._silent()
-        if self._reset_due(k):
-            self.u[:] = 0
-            self.v[:] = 0
+        a_in, k = self._begin_step()
+        if a_in is None:
+            return
         ref = self.proc_params["refractory"]
         if ref:  # PyLifRefractoryModelFloat.subthr_dynamics on the run's step count
             self.u[:] = self.u * (1 - self.du)
@@ -151,13 +159,9 @@ class PyRankLifFixed(_RankLifMixin, AbstractPyLifModelFixed):
         self.isthrscaled = True
 
     def run_spk(self):
-        a_in = self.a_in.recv()
-        k = self._k()
-        if k < 0 or k >= self._steps:
-            return self._silent()
-        if self._reset_due(k):
-            self.u[:] = 0
-            self.v[:] = 0
+        a_in, k = self._begin_step()
+        if a_in is None:
+            return
         self.scale_bias()
         if not self.isthrscaled:
             self.scale_threshold()
