@@ -5,14 +5,15 @@ populations are one NeuronGroup of plain variables, updated by a
 ``run_regularly`` block in the ``groups`` slot in exactly the order of
 docs/semantics.md; its per-neuron parameters come from the model through the
 one table :data:`MAPPING`. Projections are merged into one Synapses object
-per (delay, plastic or not). docs/backends.md explains every choice.
+per (delay, STDP rule or static). docs/backends.md explains every choice.
 
 Time layout. Trials of a run are laid out back to back in simulated time; a
 per-trial step counter ``kk = (timestep + koff) % L`` (``L`` = steps per
 trial) clears every state variable at ``kk == 0``, so each trial starts from
 rest. A projection with delay ``d`` adds, in the step its pre spike happens,
 ``sign * w`` into slot ``b<d>`` of its post neuron's delay line; the line
-shifts by one slot per step and slot 1 is the next step's ``a_in``. Weights
+shifts by one slot per step and slot 1 is the next step's ``a_in``. Only a
+population's own depth (its longest incoming delay) is shifted. Weights
 are therefore read when the spike is sent, as the semantics require (Brian2's
 own synaptic delays read them on arrival), and every piece of state is an
 ordinary variable, so a run can be cut into chunks.
@@ -20,7 +21,8 @@ ordinary variable, so a run can be cut into chunks.
 Runs. Inputs are TimedArrays of ``chunk_steps`` rows, refilled for every
 chunk of a run. ``numpy`` and ``cython`` build one Brian2 Network at compile
 time and run it chunk after chunk. ``cpp_standalone`` builds one binary that
-simulates one chunk; a run is a sequence of executions of that binary, the
+simulates up to one chunk (it stops after the run's last step); a run is a
+sequence of executions of that binary, the
 inputs, biases, learning switches and the state at the chunk boundary passed
 as Brian2's run-time arguments (``name=file``). The binary is cached per
 network structure in the project's ``.cache/brian2``.
@@ -66,40 +68,52 @@ MAPPING = {
         "koff": ("koff : integer (shared)", None, None),  # (timestep + koff) % L = step within the trial
         "L": ("L : integer (shared)", None, None),  # steps per trial
         "t0": ("t0 : second (shared)", None, None),  # time of the chunk's first step
-        # b1 ... bD : the delay line, D = the largest delay
+        "sk": ("sk : integer", None, None),  # time step of the neuron's last spike (set before the synapses)
+        "n_run": ("n_run : integer (shared)", None, None),  # cpp_standalone: steps this execution simulates
+        "halt": ("halt : integer (shared)", None, None),
+        # b1 ... bD : the delay line, D = the largest delay; x<r>, y<r> : the STDP traces of rule r (below)
     },
-    #: projections: (declaration, value from the projection ``pr``, its STDP ``st`` and ``dt``), per synapse
+    #: per STDP rule r (projections with equal STDP share one): neuron variables, trace decays shared
+    "traces": {
+        "x": ("x{r} : 1", None),  # pre trace (tau_plus) of every neuron
+        "y": ("y{r} : 1", None),  # post trace (tau_minus)
+        "dx": ("dx{r} : 1 (shared, constant)", lambda st, dt: st.trace_decay(dt)[0]),  # exp(-dt / tau_plus)
+        "dy": ("dy{r} : 1 (shared, constant)", lambda st, dt: st.trace_decay(dt)[1]),  # exp(-dt / tau_minus)
+    },
+    #: projections: (declaration, value from the projection ``pr`` or from the group's STDP ``st``)
     "synapses": {
-        "w": ("w : 1", lambda pr, st, dt: pr.signed_weights),  # signed for static, magnitude for plastic
-        "x": ("x : 1", None),  # pre trace (tau_plus)
-        "y": ("y : 1", None),  # post trace (tau_minus)
-        "dw": ("dw : 1", None),  # this step's A_plus x s_post - A_minus s_pre y
-        "dx": ("dx : 1", lambda pr, st, dt: st.trace_decay(dt)[0]),  # exp(-dt / tau_plus)
-        "dy": ("dy : 1", lambda pr, st, dt: st.trace_decay(dt)[1]),  # exp(-dt / tau_minus)
-        "Ap": ("Ap : 1", lambda pr, st, dt: st.A_plus),
-        "Am": ("Am : 1", lambda pr, st, dt: st.A_minus),
-        "wlo": ("wlo : 1", lambda pr, st, dt: st.w_min),
-        "whi": ("whi : 1", lambda pr, st, dt: st.w_max),
-        "learn": ("learn : 1", None),  # 1 where the run has learning on for the projection
-        "n_active": ("n_active : integer (shared)", None),  # weights change only at timestep < n_active
-        "skoff": ("skoff : integer (shared)", None),  # koff and L again (names must differ from the post's)
-        "sL": ("sL : integer (shared)", None),
+        "w": ("w : 1", lambda pr: pr.signed_weights),  # per synapse; signed for static, magnitude for plastic
+        "learn": ("learn : boolean", None),  # per synapse: the run has learning on for its projection
+        "Ap": ("Ap : 1 (shared, constant)", lambda st: st.A_plus),
+        "Am": ("Am : 1 (shared, constant)", lambda st: st.A_minus),
+        "wlo": ("wlo : 1 (shared, constant)", lambda st: st.w_min),
+        "whi": ("whi : 1 (shared, constant)", lambda st: st.w_max),
     },
 }
 
 # Schedule inside one Brian2 time step (= one step k of docs/semantics.md):
-#   groups          neuron update: delay line -> a_in, periodic reset, u, v (refractory holds v)
-#   thresholds      inputs: stimulus(t, col) > 0.5; LIF: v > vth
-#   before_synapses STDP traces decay (cleared at kk == 0)
-#   synapses        post spikes: y += 1 (order -1); pre spikes: b<d>_post += w, then x += 1, dw -= A_minus y
-#   after_synapses  post spikes: dw += A_plus x    (x and y include this step's spikes, as in the reference)
-#   resets          v = 0, ref_end = kk + refractory
-#   end             w = clip(w + dw, w_min, w_max) where learning is on; dw = 0
+#   groups           neuron update: delay line -> a_in (slot 1; deeper slots per population), periodic
+#                    reset, u, v (refractory holds v); STDP traces decay (cleared at kk == 0)
+#   thresholds       inputs: stimulus(t, col) > 0.5; LIF: v > vth
+#   after_thresholds spiking neurons: v = 0, ref_end = kk + refractory; x<r> += 1, y<r> += 1, sk = this step
+#                    (the traces include this step's spikes)
+#   synapses         pre spikes: b<d>_post += w (the weight before this step's learning); then, unless the
+#                    post neuron spiked too, w = clip(w - A_minus y_post)
+#   after_synapses   post spikes: w = clip(w + (A_plus x_pre - A_minus y_post [pre spiked too]))
+# Weights change only at the synapses of this step's spikes, each once, as in the reference.
 
-_TRACE_CODE = "\n".join(["g = timestep(t, dt)", "kk = (g + skoff) % sL", "keep = 1 - int(kk == 0)",
-                         "x = x * dx * keep", "y = y * dy * keep"])
-_WEIGHT_CODE = "\n".join(["la = learn * int(timestep(t, dt) < n_active)", "wn = clip(w + dw, wlo, whi)",
-                          "w = wn * la + w * (1 - la)", "dw = 0"])
+_PRE_LEARN = "\n".join(["la = int(learn) * int(sk_post != timestep(t, dt))", "wn = clip(w - Am * y{r}_post, wlo, whi)",
+                        "w = wn * la + w * (1 - la)"])
+_POST_LEARN = "\n".join(["la = int(learn)", "dwq = Ap * x{r}_pre - Am * y{r}_post * int(sk_pre == timestep(t, dt))",
+                         "wn = clip(w + dwq, wlo, whi)", "w = wn * la + w * (1 - la)"])
+_STOP_CPP = """
+int rankorder_stop(int now, int last)
+{
+    if (now >= last)
+        Network::_globally_stopped = true;  // the network loop ends after this step
+    return 0;
+}
+"""
 
 
 def cache_root(setting: str | os.PathLike | None = None) -> Path:
@@ -115,21 +129,35 @@ def cache_root(setting: str | os.PathLike | None = None) -> Path:
     return Path.cwd() / ".cache"
 
 
-def _neuron_code(slots: int) -> tuple[str, str, str]:
-    """(update code, threshold, reset) of the one NeuronGroup."""
-    lines = ["g = timestep(t, dt)", "kk = (g + koff) % L", "first = int(kk == 0)",
-             "clr = int(first == 1 or kk % rint == roff)", "ain = b1 * (1 - first)"]
-    lines += [f"b{j} = b{j + 1} * (1 - first)" for j in range(1, slots)]
-    lines += [f"b{slots} = 0", "u0 = u * (1 - clr)", "v0 = v * (1 - clr)", "u = u0 * cu + ain",
+def _neuron_code(slots: int, rules: int, standalone: bool) -> tuple[str, str, str]:
+    """(update code, threshold, reset) of the one NeuronGroup; slots 2.. shift in ``_shift_code``."""
+    lines = ["halt = rankorder_stop(timestep(t, dt), n_run - 1)"] if standalone else []  # scalar writes first
+    lines += ["g = timestep(t, dt)", "kk = (g + koff) % L", "first = int(kk == 0)",
+             "clr = int(first == 1 or kk % rint == roff)", "ain = b1 * (1 - first)",
+             "b1 = b2 * (1 - first)" if slots > 1 else "b1 = 0"]
+    lines += ["u0 = u * (1 - clr)", "v0 = v * (1 - clr)", "u = u0 * cu + ain",
               "vt = v0 * cv + u", "vn = vt + bias", "refe = ref_end * (1 - first) - first", "free = int(refe < kk)",
               "v = vn * free + v0 * (1 - free)", "ref_end = refe"]
+    for r in range(1, rules + 1):
+        lines += [f"x{r} = x{r} * dx{r} * (1 - first)", f"y{r} = y{r} * dy{r} * (1 - first)"]
     threshold = "(isin == 1 and stim(t - t0, col) > 0.5) or (isin == 0 and v > vth)"
     reset = "v = 0\nref_end = (timestep(t, dt) + koff) % L + refr"
     return "\n".join(lines), threshold, reset
 
 
+def _shift_code(depth: int) -> str:
+    """Slots 2 .. depth of the delay line of a population whose longest incoming delay is ``depth``."""
+    lines = ["first = int((timestep(t, dt) + koff) % L == 0)"]
+    lines += [f"b{j} = b{j + 1} * (1 - first)" for j in range(2, depth)]
+    return "\n".join(lines + [f"b{depth} = 0"])
+
+
 class _Layout:
-    """Where every population lives in the one NeuronGroup, and every projection in its Synapses."""
+    """Where every population lives in the one NeuronGroup, and every projection in its Synapses.
+
+    Synapse groups are keyed ``(delay, rule)``: ``rule`` 0 for static projections, r >= 1 for the r-th
+    distinct STDP rule (projections with equal STDP parameters share its traces and constants).
+    """
 
     def __init__(self, net: Network):
         self.offset, n = {}, 0
@@ -138,12 +166,22 @@ class _Layout:
             n += p.size
         self.n = n
         self.n_in = sum(i.size for i in net.inputs)
-        self.slots = max([pr.delay for pr in net.projections], default=1)
-        self.groups: dict[tuple[int, bool], list] = {}  # (delay, plastic) -> projections
-        for pr in net.projections:
-            if not pr.mask.any():
-                continue  # no synapse: nothing to simulate (a plastic one keeps its all-zero weights)
-            self.groups.setdefault((pr.delay, pr.plasticity is not None), []).append(pr)
+        live = [pr for pr in net.projections if pr.mask.any()]  # no synapse: nothing to simulate
+        self.slots = max([pr.delay for pr in live], default=1)
+        #: population -> its longest incoming delay, where that is > 1 (slots 2.. are shifted for these only)
+        self.depth = {}
+        for pr in live:
+            if pr.delay > max(1, self.depth.get(pr.post, 0)):
+                self.depth[pr.post] = pr.delay
+        self.rules: list = []  # distinct STDP rules, in order of first use; rule r is self.rules[r - 1]
+        self.groups: dict[tuple[int, int], list] = {}  # (delay, rule) -> projections
+        for pr in live:
+            rule = 0
+            if pr.plasticity is not None:
+                if pr.plasticity not in self.rules:
+                    self.rules.append(pr.plasticity)
+                rule = self.rules.index(pr.plasticity) + 1
+            self.groups.setdefault((pr.delay, rule), []).append(pr)
         self.where = {}  # projection -> (group key, first synapse, local pre indices, local post indices)
         for key, projs in self.groups.items():
             start = 0
@@ -152,20 +190,14 @@ class _Layout:
                 self.where[pr.name] = (key, start, ii, jj)
                 start += len(ii)
 
-    def synapse_arrays(self, net: Network, key) -> dict[str, np.ndarray]:
-        """Global pre/post indices and per-synapse parameters of one Synapses object."""
-        out: dict[str, list] = {"i": [], "j": []}
+    def synapse_arrays(self, key) -> dict[str, np.ndarray]:
+        """Global pre/post indices and initial weights of one Synapses object."""
+        out: dict[str, list] = {"i": [], "j": [], "w": []}
         for pr in self.groups[key]:
             _, _, ii, jj = self.where[pr.name]
             out["i"].append(self.offset[pr.pre] + ii)
             out["j"].append(self.offset[pr.post] + jj)
-            for var, (_, value) in MAPPING["synapses"].items():
-                if value is None or (pr.plasticity is None and var != "w"):
-                    continue
-                v = value(pr, pr.plasticity, net.dt)
-                out.setdefault(var, []).append(np.broadcast_to(np.asarray(v, dtype=float),
-                                                               pr.mask.shape)[ii, jj] if np.ndim(v) else
-                                               np.full(len(ii), float(v)))
+            out["w"].append(np.asarray(MAPPING["synapses"]["w"][1](pr), dtype=float)[ii, jj])
         return {k: np.concatenate(v) for k, v in out.items()}
 
     def neuron_arrays(self, net: Network) -> dict[str, np.ndarray]:
@@ -180,49 +212,75 @@ class _Layout:
         return out
 
 
+def _stop_function(b2):
+    """``rankorder_stop(now, last)``: ends a standalone execution after step ``last`` (Brian2's network loop
+    checks ``Network::_globally_stopped`` after every step), so a short run does not simulate a whole chunk."""
+    f = b2.Function(lambda now, last: 0, arg_units=[1, 1], return_unit=1, arg_types=["integer", "integer"],
+                    return_type="integer", stateless=False)
+    f.implementations.add_implementation("cpp", _STOP_CPP, name="rankorder_stop",
+                                         compiler_kwds={"headers": ['"network.h"']})
+    return f
+
+
 class _Build:
     """The Brian2 objects of one network (on the active device)."""
 
-    def __init__(self, b2, net: Network, layout: _Layout, chunk: int):
+    def __init__(self, b2, net: Network, layout: _Layout, chunk: int, standalone: bool = False):
         dt = net.dt * b2.second
         lay = layout
+        rules = len(lay.rules)
         self.stim = b2.TimedArray(np.zeros((chunk, max(lay.n_in, 1))), dt=dt, name="stim")
         eqs = [d for d, _, _ in MAPPING["neurons"].values()] + [f"b{j} : 1" for j in range(1, lay.slots + 1)]
-        update, threshold, reset = _neuron_code(lay.slots)
+        eqs += [d.format(r=r) for r in range(1, rules + 1) for d, _ in MAPPING["traces"].values()]
+        update, threshold, reset = _neuron_code(lay.slots, rules, standalone)
+        if rules:  # the traces take this step's spikes before the synapses run (the reset runs with them)
+            reset += "\n" + "\n".join([f"x{r} += 1\ny{r} += 1" for r in range(1, rules + 1)] + ["sk = timestep(t, dt)"])
+        namespace = {"stim": self.stim}
+        if standalone:
+            namespace["rankorder_stop"] = _stop_function(b2)
         g = b2.NeuronGroup(lay.n, "\n".join(eqs), threshold=threshold, reset=reset, dt=dt, name="neurons",
-                           namespace={"stim": self.stim})
+                           namespace=namespace)
         for var, values in lay.neuron_arrays(net).items():
             setattr(g, var, values)
+        for r, st in enumerate(lay.rules, start=1):
+            for var, (_, value) in MAPPING["traces"].items():
+                if value is not None:
+                    setattr(g, f"{var}{r}", value(st, net.dt))
         g.ref_end = -1
+        g.sk = -1
         g.L = 1
+        g.n_run = chunk
         g.run_regularly(update, dt=dt, when="groups", name="neurons_update")
+        for k, (name, depth) in enumerate(lay.depth.items()):
+            o = lay.offset[name]
+            g[o:o + net.population(name).size].run_regularly(_shift_code(depth), dt=dt, when="groups", order=1 + k,
+                                                              name=f"neurons_delayline_{k}")
+        g.resetter["spike"].when = "after_thresholds"
         self.group = g
         self.monitor = b2.SpikeMonitor(g, name="spikes")
         self.syn = {}
         objs = [g, self.monitor]
         for order, key in enumerate(sorted(lay.groups)):
-            delay, plastic = key
-            arrays = lay.synapse_arrays(net, key)
-            name = f"syn_d{delay}_{'stdp' if plastic else 'static'}"
-            if plastic:
-                model = [MAPPING["synapses"][v][0] for v in MAPPING["synapses"]]
+            delay, rule = key
+            arrays = lay.synapse_arrays(key)
+            name = f"syn_d{delay}_{f'stdp{rule}' if rule else 'static'}"
+            if rule:
+                model = [d for d, _ in MAPPING["synapses"].values()]
                 s = b2.Synapses(g, g, "\n".join(model), dt=dt, name=name,
-                                on_pre={"pre": f"b{delay}_post += w\nx += 1\ndw -= Am * y"},
-                                on_post={"post": "y += 1", "post2": "dw += Ap * x"})
-                s.post.when, s.post.order = "synapses", -1
-                s.post2.when, s.post2.order = "after_synapses", order
-                s.run_regularly(_TRACE_CODE, dt=dt, when="before_synapses", order=order, name=f"{name}_traces")
-                s.run_regularly(_WEIGHT_CODE, dt=dt, when="end", order=order, name=f"{name}_weights")
+                                on_pre={"pre": f"b{delay}_post += w\n" + _PRE_LEARN.format(r=rule)},
+                                on_post={"post": _POST_LEARN.format(r=rule)},
+                                delay={"pre": 0 * b2.second, "post": 0 * b2.second})
+                s.post.when, s.post.order = "after_synapses", order
             else:
                 s = b2.Synapses(g, g, MAPPING["synapses"]["w"][0], dt=dt, name=name,
-                                on_pre={"pre": f"b{delay}_post += w"})
+                                on_pre={"pre": f"b{delay}_post += w"}, delay={"pre": 0 * b2.second})
             s.pre.when, s.pre.order = "synapses", order
             s.connect(i=arrays["i"], j=arrays["j"])
-            for var, values in arrays.items():
-                if var not in ("i", "j"):
-                    setattr(s, var, values)
-            if plastic:
-                s.sL = 1
+            s.w = arrays["w"]
+            if rule:
+                for var, (_, value) in MAPPING["synapses"].items():
+                    if value is not None and var != "w":
+                        setattr(s, var, value(lay.rules[rule - 1]))
             self.syn[key] = s
             objs.append(s)
         self.network = b2.Network(objs)
@@ -289,7 +347,7 @@ class CompiledBrian2:
             for pr in projs:
                 _, _, ii, jj = self._layout.where[pr.name]
                 w.append(self._w[pr.name][ii, jj])
-                on.append(np.full(len(ii), 1.0 if learn[pr.name] else 0.0))
+                on.append(np.full(len(ii), bool(learn[pr.name])))
             out[key] = (np.concatenate(w), np.concatenate(on))
         return out
 
@@ -348,9 +406,7 @@ class CompiledBrian2:
         bd.group.L = steps
         bd.group.bias = bias_all
         for key, (w, on) in self._plastic_arrays(learn).items():
-            s = bd.syn[key]
-            s.skoff, s.sL, s.n_active = (-g0) % steps, steps, g0 + total
-            s.w, s.learn = w, on
+            bd.syn[key].w, bd.syn[key].learn = w, on
         n_before = bd.monitor.num_spikes
         monitors = []
         if history is not None:
@@ -415,8 +471,8 @@ class CompiledBrian2:
                 w_files[key] = tmp / f"w_{sname}.dat"
                 w.astype(np.float64).tofile(w_files[key])
                 f = tmp / f"learn_{sname}.dat"
-                on.astype(np.float64).tofile(f)
-                fixed += [f"{sname}.learn={f}", f"{sname}.sL={steps}"]
+                on.astype(np.bool_).tofile(f)
+                fixed += [f"{sname}.learn={f}"]
             prev = None
             for c, o in enumerate(range(0, total, C)):
                 n = min(C, total - o)
@@ -424,17 +480,14 @@ class CompiledBrian2:
                 vals[:n] = stim[o:o + n]
                 f = tmp / f"stim_{c % 2}.dat"
                 vals.tofile(f)
-                args = fixed + [f"stim.values={f}", f"neurons.koff={o % steps}"]
+                args = fixed + [f"stim.values={f}", f"neurons.koff={o % steps}", f"neurons.n_run={n}"]
                 if prev is not None:  # carry the state across the chunk boundary
                     args += [f"neurons.{v}={prev / fn}" for v, fn in bn.files["state"].items()]
                 for key, sname in bn.names.items():
                     if not key[1]:
                         continue
-                    files = bn.files["syn"][key]
-                    args += [f"{sname}.skoff={o % steps}", f"{sname}.n_active={n}",
-                             f"{sname}.w={w_files[key] if prev is None else prev / files['w']}"]
-                    if prev is not None:
-                        args += [f"{sname}.x={prev / files['x']}", f"{sname}.y={prev / files['y']}"]
+                    w = w_files[key] if prev is None else prev / bn.files["syn"][key]["w"]
+                    args.append(f"{sname}.w={w}")
                 out = res[c % 2]
                 bn.execute(args, out)
                 fi, ft = bn.files["monitor"]
@@ -444,7 +497,7 @@ class CompiledBrian2:
                 steps_out.append(k[keep] + o)
                 idx_out.append(idx[keep])
                 for key, fn in bn.files["history"].items():
-                    hist_rows[key].append(np.fromfile(out / fn, dtype=np.float64).reshape(C, -1)[:n])
+                    hist_rows[key].append(np.fromfile(out / fn, dtype=np.float64).reshape(-1, len(bn.expected[key][0]))[:n])
                 prev = out
             for key in bn.files["syn"]:
                 self._store_weights(key, np.fromfile(prev / bn.files["syn"][key]["w"], dtype=np.float64))
@@ -466,7 +519,7 @@ def _unkeyed(d):
         for k, v in d.items():
             if "|" in k:
                 a, b = k.split("|")
-                k = (int(a), bool(int(b)))
+                k = (int(a), int(b))
             out[k] = _unkeyed(v)
         return out
     return tuple(d) if isinstance(d, list) else d
@@ -483,7 +536,7 @@ class _Binary:
                                         default=str).encode() + code).hexdigest()[:16]
         self.project = cache / "standalone" / key
         self.chunk = chunk
-        self.expected = {k: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(net, k)) for k in layout.groups}
+        self.expected = {k: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(k)) for k in layout.groups}
         self._checked = False
         manifest = self.project / "rankorder-manifest.json"
         self.project.parent.mkdir(parents=True, exist_ok=True)
@@ -506,7 +559,7 @@ class _Binary:
         try:
             device.reinit()
             device.activate(directory=str(self.project), build_on_run=False)
-            bd = _Build(b2, net, layout, self.chunk)
+            bd = _Build(b2, net, layout, self.chunk, standalone=True)
             recorders = {}
             if history:
                 for key, s in bd.syn.items():
@@ -520,10 +573,9 @@ class _Binary:
             g = bd.group
             self.files = {
                 "state": {v: fname(g.variables[v]) for v in g.variables
-                          if v in ("u", "v", "ref_end") or (v.startswith("b") and v[1:].isdigit())},
+                          if v in ("u", "v", "ref_end") or (v[:1] in "bxy" and v[1:].isdigit())},
                 "monitor": (fname(bd.monitor.variables["i"]), fname(bd.monitor.variables["t"])),
-                "syn": {key: {v: fname(s.variables[v]) for v in ("w", "x", "y")}
-                        for key, s in bd.syn.items() if key[1]},
+                "syn": {key: {"w": fname(s.variables["w"])} for key, s in bd.syn.items() if key[1]},
                 "history": {key: fname(m.variables["w"]) for key, m in recorders.items()},
                 "order": {key: (fname(s.variables["_synaptic_pre"]), fname(s.variables["_synaptic_post"]))
                           for key, s in bd.syn.items()},
