@@ -22,6 +22,7 @@ per neuron on the way, see docs/backends.md).
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import io
 import logging
@@ -138,7 +139,7 @@ class CompiledPyNN:
                                          f"never decays) and NEST cannot clear it between trials; run one trial "
                                          f"per run")
         max_delay = max((pr.delay for pr in net.projections), default=1)
-        gap = (max_delay + 1) * (len(net.populations) + 1) + 4
+        gap = (max_delay + 1) * (_layers(net) + 1) + 4
         window = steps + gap
         for p in net.populations:
             if p.reset_interval:
@@ -196,9 +197,9 @@ class CompiledPyNN:
             shift = pr.delay + (1 if pr.pre in inputs else 0)  # steps NEST's pairing is off by (see _parrots)
             if plastic_on and self.simulator == "nest":
                 source = self._parrots(pops[pr.pre], shift, flush_at)
-            projs[pr.name] = sim.Projection(source, pops[pr.post],
-                                            sim.FromListConnector(conn, column_names=["weight", "delay"]), syn,
-                                            receptor_type=receptor, label=pr.name)
+            connector = _array_connector() if self.simulator == "nest" else sim.FromListConnector
+            projs[pr.name] = sim.Projection(source, pops[pr.post], connector(conn, column_names=["weight", "delay"]),
+                                            syn, receptor_type=receptor, label=pr.name)
             if plastic_on and self.simulator == "brian2":
                 import brian2
 
@@ -210,11 +211,13 @@ class CompiledPyNN:
         self._simulate(pops, events, total * dt)
 
         spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
+        fired = {}
         for p in net.populations:
-            spikes[p.name] = self._spikes(pops[p.name], p.size, steps, trials, window)
+            spikes[p.name], fired[p.name] = self._spikes(pops[p.name], p.size, steps, trials, window)
         for name, on in learn.items():
             pr = net.projection(name)
-            if on:
+            # pair STDP from rest changes no weight of a projection whose post population never fired
+            if on and fired[pr.post]:
                 w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
                 w = np.nan_to_num(w[: pr.shape[0], : pr.shape[1]], nan=0.0) / self.cells[pr.post].w_scale
                 self._w[name] = np.clip(w, pr.plasticity.w_min, pr.plasticity.w_max) * pr.mask
@@ -296,18 +299,21 @@ class CompiledPyNN:
             with contextlib.redirect_stdout(io.StringIO()):
                 sim.run(dt)  # PyNN's first run connects recorders and runs one min_delay more: kernel at 2 dt
                 now = 2
-                # later steps go to NEST directly: PyNN's run_until asks the kernel its status several times a call
+                # later steps go to NEST directly (PyNN's run_until asks the kernel its status several times a
+                # call), as Run calls between one Prepare and Cleanup: Simulate would prepare every time
+                nest.Prepare()
                 for n in sorted(events):
                     if n > now:
-                        nest.Simulate((n - now) * dt)
+                        nest.Run((n - now) * dt)
                         now = n
                     for what, v in (("zero", 0.0), ("silence", SILENT_V)):
                         names = [name for name, w in events[n] if w == what]
                         if names:
-                            nodes(names).V_m = v
+                            _set_voltage(nodes(names), v)
                 end = int(round(t_stop / dt))
                 if end > now:
-                    nest.Simulate((end - now) * dt)
+                    nest.Run((end - now) * dt)
+                nest.Cleanup()
         else:
             import brian2
 
@@ -329,21 +335,84 @@ class CompiledPyNN:
             b2sim.state.network.add(brian2.NetworkOperation(op, when="start", clock=b2sim.state.network.clock))
             sim.run_until(t_stop)
 
-    def _spikes(self, pop, size: int, steps: int, trials: int, window: int) -> np.ndarray:
-        seg = pop.get_data("spikes", gather=True).segments[0]
-        rows = []
-        for st in seg.spiketrains:
-            i = int(st.annotations["source_index"])
-            n = np.rint(np.asarray(st.rescale("ms").magnitude) / self.dt_ms).astype(np.int64) - T0 - 1
-            b, k = np.divmod(n, window)
-            keep = (k >= 0) & (k < steps) & (b >= 0) & (b < trials)
-            rows.append(np.column_stack([b[keep], k[keep], np.full(int(keep.sum()), i)]))
-        if not rows:
-            return np.zeros((0, 3), dtype=np.int64)
-        out = np.concatenate(rows).astype(np.int64)
-        raster = np.zeros((trials, steps, size), dtype=bool)
-        raster[out[:, 0], out[:, 1], out[:, 2]] = True
-        return spikes_from_raster(raster)
+    def _spikes(self, pop, size: int, steps: int, trials: int, window: int) -> tuple[np.ndarray, int]:
+        """The population's spikes inside the trials' windows, and how many it fired in the whole simulation."""
+        trains = pop.get_data("spikes", gather=True).segments[0].spiketrains
+        if self.simulator == "nest":  # pyNN.nest gives all spikes as one (cell ids, times) pair: no per-cell objects
+            ids, times = trains.multiplexed
+            index = np.asarray(pop.id_to_index(ids) if len(ids) else [], dtype=np.int64).reshape(-1)
+            times = np.asarray(times.rescale("ms").magnitude, dtype=float).reshape(-1)
+        else:
+            index = np.concatenate([np.full(len(st), int(st.annotations["source_index"])) for st in trains] + [[]])
+            times = np.concatenate([np.asarray(st.rescale("ms").magnitude) for st in trains] + [[]])
+        n = np.rint(times / self.dt_ms).astype(np.int64) - T0 - 1
+        b, k = np.divmod(n, window)
+        keep = (k >= 0) & (k < steps) & (b >= 0) & (b < trials)
+        out = np.column_stack([b[keep], k[keep], index[keep]]).astype(np.int64)
+        return np.unique(out.reshape(-1, 3), axis=0), len(times)  # rows (trial, step, neuron), sorted as a raster's
+
+
+def _layers(net: Network) -> int:
+    """Populations on the longest path from an input (each lags one step more on PyNN): the population count
+    if the projections between populations form a cycle."""
+    pops = [p.name for p in net.populations]
+    into = {name: {pr.pre for pr in net.projections if pr.post == name and pr.pre in pops} for name in pops}
+    depth: dict[str, int] = {}
+    for _ in range(len(pops)):  # longest-path relaxation; settles within len(pops) rounds unless cyclic
+        new = {name: 1 + max((depth.get(q, 0) for q in into[name]), default=0) for name in pops}
+        if new == depth:
+            return max(depth.values(), default=0)
+        depth = new
+    return len(pops)
+
+
+def _set_voltage(nodes, v: float) -> None:
+    """``nodes.V_m = v`` without NodeCollection.set's first step, which reads every node's status (``local``) and
+    takes most of a large network's run time; these nodes are all local (one process)."""
+    from nest.lib import hl_api_types
+
+    setter = getattr(getattr(hl_api_types, "nestkernel", None), "llapi_set_nc_status", None)
+    if setter is None:
+        nodes.set(V_m=v)
+    else:
+        setter(nodes._datum, [{"V_m": v}])
+
+
+def _column(value, n: int) -> np.ndarray:
+    return np.ascontiguousarray(np.broadcast_to(np.ravel(np.asarray(value, dtype=float)), (n,)))
+
+
+@functools.lru_cache(maxsize=None)
+def _array_connector():
+    """pyNN.nest's FromListConnector with one ``nest.Connect`` call for the whole list (NEST 3's
+    ``connect_arrays``) instead of one per postsynaptic neuron: the same connections, weights and delays
+    (translated to NEST's units by PyNN's synapse type), about 20 times faster to build."""
+    from copy import deepcopy
+
+    from pyNN.connectors import FromListConnector
+
+    class ArrayConnector(FromListConnector):
+        def connect(self, projection):
+            import nest
+
+            cl = self.conn_list
+            if cl.size == 0:
+                return
+            ps = deepcopy(projection.synapse_type.parameter_space)
+            ps.shape = (len(cl),)
+            ps.update(weight=cl[:, 2], delay=cl[:, 3])
+            ps = projection.synapse_type.translate(ps)
+            ps.evaluate()
+            pre = np.asarray(projection.pre.node_collection.tolist())[cl[:, 0].astype(int)]
+            post = np.asarray(projection.post.node_collection.tolist())[cl[:, 1].astype(int)]
+            nest.Connect(pre, post, "one_to_one",
+                         {"synapse_model": projection.nest_synapse_model, "synapse_label": projection.nest_synapse_label,
+                          "weight": _column(ps["weight"], len(cl)), "delay": _column(ps["delay"], len(cl))})
+            projection._sources.update(np.unique(pre).tolist())
+            projection._connections = None
+            projection._simulator.state.stale_connection_cache = True
+
+    return ArrayConnector
 
 
 class PyNNBackend:
