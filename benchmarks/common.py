@@ -120,11 +120,14 @@ def peak_rss_mib() -> float:
 
 
 def emit(result: dict) -> None:
-    """A child's last line: its result, with its own peak memory and that of its children (a compiled binary)."""
+    """A child's last line: its result, with its own peak memory and that of its largest child process (a Brian2
+    standalone binary, or a compiler while it builds one); ``peak_above_baseline_mib`` adds the two."""
     result["peak_rss_mib"] = peak_rss_mib()
+    # the largest child process (a Brian2 standalone binary), which runs while this process holds its own arrays
+    result["children_peak_rss_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     if _BASELINE:
         result["baseline_rss_mib"] = _BASELINE[0]
-        result["peak_above_baseline_mib"] = result["peak_rss_mib"] - _BASELINE[0]
+        result["peak_above_baseline_mib"] = result["peak_rss_mib"] - _BASELINE[0] + result["children_peak_rss_mib"]
     sys.stdout.write("\n" + json.dumps(result, default=io._json_default) + "\n")
     sys.stdout.flush()
 

@@ -7,6 +7,7 @@ faster configuration than its default (tried first; the default if refused).
 
 from __future__ import annotations
 
+import resource
 import time
 
 import common  # noqa: F401  (puts src/ on the path)
@@ -35,8 +36,15 @@ def compile_network(name: str, network):
     return compiled, settings, time.perf_counter() - t
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (a Brian2 standalone binary runs as one)."""
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + ch.ru_utime + ch.ru_stime
+
+
 class Counting:
-    """Wraps a compiled network: times every run and counts its steps, trial-steps and synaptic events."""
+    """Wraps a compiled network: times every run (wall, and CPU including child processes) and counts its steps,
+    trial-steps and synaptic events."""
 
     def __init__(self, compiled):
         self.inner = compiled
@@ -44,9 +52,9 @@ class Counting:
         self.runs = []
 
     def run(self, steps, stimulus=None, learning=False, bias=None, record_weights=False):
-        w, c = time.perf_counter(), time.process_time()
+        w, c = time.perf_counter(), _cpu()
         r = self.inner.run(steps, stimulus, learning=learning, bias=bias, record_weights=record_weights)
-        wall, cpu = time.perf_counter() - w, time.process_time() - c
+        wall, cpu = time.perf_counter() - w, _cpu() - c
         self.runs.append({"steps": steps, "trials": r.trials, "learning": bool(learning), "wall_s": wall,
                           "cpu_s": cpu, "synaptic_events": common.synaptic_events(self.network, r),
                           "spikes": int(sum(len(s) for s in r.spikes.values()))})

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -43,7 +44,8 @@ def counts(n_features: int, n_classes: int) -> dict:
             "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes}
 
 
-def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int) -> None:
+def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int,
+          test_limit: int | None = None) -> None:
     from rankorder.experiments.common import add_noise
     from rankorder.experiments.network import train_and_test
     from rankorder.model import traversal_network
@@ -61,6 +63,9 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
     train_y = np.repeat(np.arange(n_classes), train)
     test_x = add_noise(np.repeat(base, test, axis=0), SIGMA, "feature", rng)
     test_y = np.repeat(np.arange(n_classes), test)
+    if test_limit:  # the first test_limit trials only: a backend too slow for the whole test set
+        pick = np.random.default_rng(seed + 1).permutation(len(test_y))[:test_limit]
+        test_x, test_y = test_x[np.sort(pick)], test_y[np.sort(pick)]
     compiled, settings, t_compile = bk.compile_network(name, net)
     counting = bk.Counting(compiled)
     t = time.perf_counter()
@@ -68,27 +73,31 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
     t_sim = time.perf_counter() - t
     plastic = sum(p.n_synapses for p in net.plastic)
     r = {"backend": name, "settings": settings, "n_features": n_features, "n_classes": n_classes,
-         "train_per_class": train, "test_per_class": test, "build_s": t_build, "compile_s": t_compile,
+         "train_per_class": train, "test_per_class": test, "test_trials": len(test_y), "build_s": t_build, "compile_s": t_compile,
          "simulate_s": t_sim, "train": counting.totals(True), "test": counting.totals(False),
          "plastic_synapses": plastic, "synapses": sum(p.n_synapses for p in net.projections),
          "neurons": sum(p.size for p in net.populations),
          "accuracy": float(np.mean(result.decisions() == test_y))}
     r["total_s"] = t_build + t_compile + t_sim
+    r["measured_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    r["load_average_at_end"] = list(os.getloadavg())
     r["simulate_cpu_s"] = r["train"]["cpu_s"] + r["test"]["cpu_s"]
     r["synaptic_events"] = r["train"]["synaptic_events"] + r["test"]["synaptic_events"]
-    r.update(predictions(net, n_features, n_classes, train, test))
+    r.update(predictions(net, n_features, n_classes, train, len(test_y)))
     r["steps_per_s"] = (r["train"]["steps"] + r["test"]["steps"]) / t_sim
     r["synaptic_events_per_s"] = (r["train"]["synaptic_events"] + r["test"]["synaptic_events"]) / t_sim
     common.emit(r)
 
 
-def predictions(net, n_features: int, n_classes: int, train: int, test: int) -> dict:
+def predictions(net, n_features: int, n_classes: int, train: int, test_trials: int) -> dict:
     """What the connectivity predicts, before measuring.
 
     Events: each traversal's 3 packets reach ``previous`` (3 F spikes), each
-    spike crosses every class's order layer (C * F * L synapses), and every
-    class is trained and tested ``train`` / ``test`` times: 3 (train + test)
-    C^2 F^2 L, less the features the encoder leaves silent (value < 0.1).
+    spike crosses every class's order layer (C * F * L synapses); every
+    class is trained ``train`` times and there are ``test_trials`` test
+    traversals (``test`` per class): 3 (train C + test_trials) C F^2 L
+    (= 3 (train + test) C^2 F^2 L), less the features the encoder leaves
+    silent (value < 0.1).
     Memory: the dense weight matrices (float64) and masks (bool), once in the
     Network and once in the compiled copy, CSR arrays of sparse projections,
     and the batched test's state per neuron and trial (u, v, bias when per
@@ -100,12 +109,45 @@ def predictions(net, n_features: int, n_classes: int, train: int, test: int) -> 
     dense = sum(p.mask.size for p in net.projections)
     sparse = sum(p.n_synapses for p in net.projections if p.connector == "explicit" and p.plasticity is None
                  and p.n_synapses <= SPARSE_DENSITY * p.mask.size)
-    trials = test * n_classes
+    trials = test_trials
     depth = {pop.name: 1 + max((q.delay for q in net.projections if q.post == pop.name), default=0)
              for pop in net.populations}
     state = sum(trials * pop.size * (8 + 8 + 8 * depth[pop.name] + 1) for pop in net.populations)
-    return {"events_predicted": 3 * (train + test) * n_classes ** 2 * n_features ** 2 * L,
+    return {"events_predicted": 3 * (train * n_classes + test_trials) * n_classes * n_features ** 2 * L,
             "memory_predicted_mib": (dense * 2 * (8 + 1) + sparse * (8 + 8) + state) / 2**20}
+
+
+def earlier_points(a) -> dict:
+    """The points of an earlier scale.json with the same workload: a run replaces only the points it measures."""
+    path = common.RESULTS / "scale.json"
+    if not path.exists():
+        return {}
+    old = json.loads(path.read_text())
+    same = all(old.get(k) == v for k, v in (("train_per_class", a.train), ("test_per_class", a.test),
+                                            ("seed", a.seed), ("sigma", SIGMA)))
+    return old.get("points", {}) if same else {}
+
+
+def fits(rows: list) -> dict:
+    """Power-law exponents and ratios of one backend's completed points."""
+    ok = [r for r in rows if r.get("ok")]
+    if not ok:
+        return {}
+    big = [r for r in ok if r["plastic_synapses"] >= 1e5]  # past the per-step overheads
+    return {
+        "exponent_cpu_vs_plastic_synapses_at_C77": fit(
+            [r["plastic_synapses"] for r in ok if r["n_classes"] == 77],
+            [r["simulate_cpu_s"] for r in ok if r["n_classes"] == 77]),
+        "exponent_cpu_vs_predicted_events_above_1e5_synapses": fit(
+            [r["events_predicted"] for r in big], [r["simulate_cpu_s"] for r in big]),
+        "exponent_events_measured_vs_predicted": fit([r["events_predicted"] for r in ok],
+                                                     [r["synaptic_events"] for r in ok]),
+        "events_measured_over_predicted": [r["synaptic_events"] / r["events_predicted"] for r in ok],
+        "cpu_ns_per_event_above_1e5_synapses": [1e9 * r["simulate_cpu_s"] / r["synaptic_events"] for r in big],
+        "memory_measured_over_predicted": [r["peak_above_baseline_mib"] / r["memory_predicted_mib"] for r in ok],
+        "plastic_synapses_match_prediction": all(r["plastic_synapses"] == r["plastic_synapses_predicted"]
+                                                 for r in ok),
+    }
 
 
 def fit(xs, ys) -> float | None:
@@ -171,6 +213,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--train", type=int, default=2, help="training traversals per class")
     ap.add_argument("--test", type=int, default=2, help="test traversals per class")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--test-limit", type=int, default=0,
+                    help="run only this many of the test trials (drawn at random; 0: all); recorded per point")
     ap.add_argument("--timeout", type=float, default=1800, help="seconds per point before it is reported as such")
     ap.add_argument("--plot-only", action="store_true", help="redraw scale.png from scale.json")
     a = ap.parse_args(argv)
@@ -179,54 +223,39 @@ def main(argv=None) -> dict:
         figure(data)
         return data
     if a.child:
-        child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed)
+        child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed, a.test_limit or None)
         return {}
     names = a.backends or common.backend_names()
     data = {"benchmark": "scale", "machine": common.machine(), "train_per_class": a.train,
             "test_per_class": a.test, "sigma": SIGMA, "seed": a.seed,
             "workload": "compile once; one learning run per class (train traversals back to back, 4 contacts of "
                         "60 steps each); one batched test run (test traversals per class, 3 contacts + readout)",
-            "points": {}, "unavailable": {}, "fits": {}}
+            "points": earlier_points(a), "unavailable": {}, "fits": {}}
+    extra = ["--test-limit", str(a.test_limit)] if a.test_limit else []
     for name in names:
         why = common.available(name)
         if why:
             data["unavailable"][name] = why
             continue
-        rows = []
+        rows = data["points"].get(name, [])
         for c in a.classes:
             for f in a.features:
                 pred = counts(f, c)
                 r = common.child("scale.py", "--backend", name, "--features", str(f), "--classes", str(c),
-                                 "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed),
+                                 "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed), *extra,
                                  timeout=a.timeout)
                 r.update({k: v for k, v in pred.items() if k not in r})
                 r.setdefault("n_features", f)
                 r.setdefault("n_classes", c)
-                rows.append(r)
+                rows = [q for q in rows if (q["n_features"], q["n_classes"]) != (f, c)] + [r]
+                rows.sort(key=lambda q: (q["n_classes"], q["n_features"]))
                 msg = (f"{r['total_s']:.1f} s, {r['peak_rss_mib']:.0f} MiB" if r.get("ok") else r.get("error"))
                 print(f"scale {name} F={f} C={c}: {msg}", file=sys.stderr)
                 data["points"][name] = rows
                 common.write("scale", data)
-        ok = [r for r in rows if r.get("ok")]
-        if ok:
-            big = [r for r in ok if r["plastic_synapses"] >= 1e5]  # past the per-step overheads
-            data["fits"][name] = {
-                "exponent_cpu_vs_plastic_synapses_at_C77": fit(
-                    [r["plastic_synapses"] for r in ok if r["n_classes"] == 77],
-                    [r["simulate_cpu_s"] for r in ok if r["n_classes"] == 77]),
-                "exponent_cpu_vs_predicted_events_above_1e5_synapses": fit(
-                    [r["events_predicted"] for r in big], [r["simulate_cpu_s"] for r in big]),
-                "exponent_events_measured_vs_predicted": fit([r["events_predicted"] for r in ok],
-                                                             [r["synaptic_events"] for r in ok]),
-                "events_measured_over_predicted": [r["synaptic_events"] / r["events_predicted"] for r in ok],
-                "cpu_ns_per_event_above_1e5_synapses": [1e9 * r["simulate_cpu_s"] / r["synaptic_events"]
-                                                        for r in big],
-                "memory_measured_over_predicted": [r["peak_above_baseline_mib"] / r["memory_predicted_mib"]
-                                                   for r in ok],
-                "plastic_synapses_match_prediction": all(r["plastic_synapses"] == r["plastic_synapses_predicted"]
-                                                         for r in ok),
-            }
-        common.write("scale", data)
+    for name, rows in data["points"].items():
+        data["fits"][name] = fits(rows)
+    common.write("scale", data)
     figure(data)
     return data
 

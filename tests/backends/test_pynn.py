@@ -132,3 +132,60 @@ def test_single_pairs_change_weights_as_the_reference(simulator):
             np.testing.assert_allclose(got.weights[name], ref.weights[name], atol=1e-6,
                                        err_msg=f"{name}: pre at {kp}, teacher at {kt}")
     assert ref.weights["w"][0, 0] != 0.2  # the last pair (pre 9, post 21) does change the weight
+
+
+def test_layers_count_the_longest_population_path():
+    from rankorder.backends.pynn.simulator import _layers
+
+    inp = SpikeInput("in", 1)
+    pops = tuple(LIF(n, 1, du=1.0, dv=1.0, vth=0.5) for n in "abc")
+
+    def P(name, pre, post, delay=1):
+        return Projection(name, pre, post, "all_to_all", 1.0, delay=delay)
+
+    chain = (P("i", "in", "a"), P("ab", "a", "b", delay=5), P("bc", "b", "c"), P("ac", "a", "c"))
+    assert _layers(Network(pops, (inp,), chain)) == 3
+    pair = (P("i", "in", "a"), P("ab", "a", "b"), P("ic", "in", "c"))
+    assert _layers(Network(pops, (inp,), pair)) == 2
+    assert _layers(Network(pops, (inp,), pair + (P("ba", "b", "a"),))) == 3  # a cycle: every population counts
+    wide = Network(pops, (inp,), tuple(P(f"i{p.name}", "in", p.name) for p in pops))
+    assert _layers(wide) == 1
+
+
+def test_bulk_connections_and_weights_read_back_equal_pynn_own_on_nest():
+    """The one-call connector and the vectorised weight reader give what FromListConnector and get() give."""
+    _backend()
+    from rankorder.backends.pynn import simulator as S
+
+    sim = S._import("nest")
+    rng = np.random.default_rng(3)
+    got = []
+    for bulk in (False, True):
+        with S._quiet():
+            sim.setup(timestep=1.0, min_delay=1.0, max_delay=10.0, verbosity="error", spike_precision="on_grid")
+            a = sim.Population(6, sim.SpikeSourceArray(spike_times=[[3.0, 9.0, 15.0, 25.0, 30.0]] * 6))
+            b = sim.Population(9, sim.IF_curr_exp(tau_m=10.0, v_thresh=-64.5, v_rest=-65.0, v_reset=-65.0))
+            b.record("spikes")
+            mask = rng.random((6, 9)) < 0.6 if not got else mask
+            ii, jj = np.nonzero(mask)
+            w = (np.arange(ii.size) % 7 + 1) * 0.01
+            conn = np.column_stack([ii, jj, w, np.where(ii % 2, 1.0, 2.0)])
+            connector = S._array_connector() if bulk else sim.FromListConnector
+            syn = sim.STDPMechanism(timing_dependence=sim.SpikePairRule(tau_plus=20.0, tau_minus=20.0, A_plus=0.05,
+                                                                        A_minus=0.06),
+                                    weight_dependence=sim.AdditiveWeightDependence(w_min=0.0, w_max=0.2),
+                                    weight=0.0, delay=1.0, dendritic_delay_fraction=1.0)
+            proj = sim.Projection(a, b, connector(conn, column_names=["weight", "delay"]), syn)
+            sim.run(40.0)
+            own = np.asarray(proj.get("weight", format="array"), float)
+            fast = S._nest_weights(proj, (6, 9))
+            ids, times = b.get_data("spikes").segments[0].spiketrains.multiplexed
+            got.append((own, fast, sorted(zip(b.id_to_index(ids).tolist(), np.asarray(times).tolist()))))
+            sim.end()
+    (own0, fast0, spikes0), (own1, fast1, spikes1) = got
+    np.testing.assert_array_equal(np.isnan(own0), ~mask)
+    np.testing.assert_allclose(fast0, own0, rtol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(fast1, own0, rtol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(own1, own0, rtol=1e-12, equal_nan=True)
+    assert spikes1 == spikes0 and len(spikes0) > 0
+    assert not np.allclose(np.nan_to_num(own0)[mask], ((np.arange(ii.size) % 7 + 1) * 0.01))  # learning moved them

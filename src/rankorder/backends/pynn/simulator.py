@@ -173,7 +173,7 @@ class CompiledPyNN:
             for n in range(size):
                 trains[n] = Sequence(np.sort(times[i == n]))
             pops[inp.name] = sim.Population(size, sim.SpikeSourceArray(spike_times=trains), label=inp.name)
-        projs = {}
+        projs, parrots = {}, {}
         inputs = {i.name for i in net.inputs}
         for pr in net.projections:
             c = self.cells[pr.post]
@@ -195,8 +195,10 @@ class CompiledPyNN:
             source = pops[pr.pre]
             plastic_on = pr.plasticity is not None and learn[pr.name]
             shift = pr.delay + (1 if pr.pre in inputs else 0)  # steps NEST's pairing is off by (see _parrots)
-            if plastic_on and self.simulator == "nest":
-                source = self._parrots(pops[pr.pre], shift, flush_at)
+            if plastic_on and self.simulator == "nest":  # one parrot population per (pre, shift), shared
+                if (pr.pre, shift) not in parrots:
+                    parrots[pr.pre, shift] = self._parrots(pops[pr.pre], shift, flush_at)
+                source = parrots[pr.pre, shift]
             connector = _array_connector() if self.simulator == "nest" else sim.FromListConnector
             projs[pr.name] = sim.Projection(source, pops[pr.post], connector(conn, column_names=["weight", "delay"]),
                                             syn, receptor_type=receptor, label=pr.name)
@@ -218,7 +220,10 @@ class CompiledPyNN:
             pr = net.projection(name)
             # pair STDP from rest changes no weight of a projection whose post population never fired
             if on and fired[pr.post]:
-                w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
+                if self.simulator == "nest":
+                    w = _nest_weights(projs[name], pr.shape)
+                else:
+                    w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
                 w = np.nan_to_num(w[: pr.shape[0], : pr.shape[1]], nan=0.0) / self.cells[pr.post].w_scale
                 self._w[name] = np.clip(w, pr.plasticity.w_min, pr.plasticity.w_max) * pr.mask
         self._end()
@@ -228,9 +233,12 @@ class CompiledPyNN:
     # pieces -------------------------------------------------------------------------------------------
     def _setup(self) -> None:
         sim, dt = self.sim, self.dt_ms
+        # the longest delay used is a projection's + 1 (a plastic one's parrot relay): NEST sizes every neuron's
+        # input ring buffers by max_delay, so a generous bound costs memory and time per neuron
+        longest = (max((pr.delay for pr in self.network.projections), default=1) + 2) * dt
         if self.simulator == "nest":
             with contextlib.redirect_stdout(io.StringIO()):
-                sim.setup(timestep=dt, min_delay=dt, max_delay=max(dt * 1000, 10 * dt), verbosity="error",
+                sim.setup(timestep=dt, min_delay=dt, max_delay=max(longest, 10 * dt), verbosity="error",
                           spike_precision="on_grid")
         else:
             import brian2
@@ -378,6 +386,27 @@ def _set_voltage(nodes, v: float) -> None:
         setter(nodes._datum, [{"V_m": v}])
 
 
+def _node_ids(pop) -> np.ndarray:
+    """A pyNN.nest Population's NEST node ids, by index (contiguous for a Population created at once)."""
+    first, last = int(pop.first_id), int(pop.last_id)
+    if last - first + 1 == pop.size:
+        return np.arange(first, last + 1, dtype=np.int64)
+    return np.asarray(pop.node_collection.tolist(), dtype=np.int64)
+
+
+def _nest_weights(projection, shape) -> np.ndarray:
+    """``projection.get("weight", format="array")`` for pyNN.nest, vectorised (PyNN loops over connections in
+    Python); NaN where there is no connection, in PyNN's units (NEST's pA / 1000, as pyNN.nest converts)."""
+    out = np.full(shape, np.nan)
+    conns = projection.nest_connections
+    if len(conns) == 0:
+        return out
+    got = conns.get(["source", "target", "weight"])
+    src, tgt, w = (np.atleast_1d(np.asarray(got[k])) for k in ("source", "target", "weight"))
+    out[src - int(projection.pre.first_id), tgt - int(projection.post.first_id)] = w * 0.001
+    return out
+
+
 def _column(value, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.ravel(np.asarray(value, dtype=float)), (n,)))
 
@@ -403,8 +432,8 @@ def _array_connector():
             ps.update(weight=cl[:, 2], delay=cl[:, 3])
             ps = projection.synapse_type.translate(ps)
             ps.evaluate()
-            pre = np.asarray(projection.pre.node_collection.tolist())[cl[:, 0].astype(int)]
-            post = np.asarray(projection.post.node_collection.tolist())[cl[:, 1].astype(int)]
+            pre = _node_ids(projection.pre)[cl[:, 0].astype(int)]
+            post = _node_ids(projection.post)[cl[:, 1].astype(int)]
             nest.Connect(pre, post, "one_to_one",
                          {"synapse_model": projection.nest_synapse_model, "synapse_label": projection.nest_synapse_label,
                           "weight": _column(ps["weight"], len(cl)), "delay": _column(ps["delay"], len(cl))})
