@@ -311,7 +311,7 @@ class CompiledBrian2:
         self._w = {p.name: np.array(p.weights, dtype=float) for p in self._plastic}
         self.timings: dict[str, float] = {}
         self._cache = cache_root(cache_dir) / "brian2"
-        self._chunk = int(chunk_steps or (8192 if target == "cpp_standalone" else 65536))
+        self._chunk = int(chunk_steps or 65536)
         self._bins: dict[bool, _Binary] = {}
         t0 = time.perf_counter()
         b2.prefs.logging.file_log = False
