@@ -18,6 +18,10 @@ SETTINGS = {
     "pynn": {"simulator": "nest"},
 }
 
+#: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``):
+#: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
+TEST_LIMIT = {"pynn": 8}
+
 
 def compile_network(name: str, network):
     """(compiled, settings used, compile seconds)."""

@@ -73,7 +73,8 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
     t_sim = time.perf_counter() - t
     plastic = sum(p.n_synapses for p in net.plastic)
     r = {"backend": name, "settings": settings, "n_features": n_features, "n_classes": n_classes,
-         "train_per_class": train, "test_per_class": test, "test_trials": len(test_y), "build_s": t_build, "compile_s": t_compile,
+         "train_per_class": train, "test_per_class": test, "test_trials": len(test_y), "build_s": t_build,
+         "compile_s": t_compile,
          "simulate_s": t_sim, "train": counting.totals(True), "test": counting.totals(False),
          "plastic_synapses": plastic, "synapses": sum(p.n_synapses for p in net.projections),
          "neurons": sum(p.size for p in net.populations),
@@ -115,6 +116,27 @@ def predictions(net, n_features: int, n_classes: int, train: int, test_trials: i
     state = sum(trials * pop.size * (8 + 8 + 8 * depth[pop.name] + 1) for pop in net.populations)
     return {"events_predicted": 3 * (train * n_classes + test_trials) * n_classes * n_features ** 2 * L,
             "memory_predicted_mib": (dense * 2 * (8 + 1) + sparse * (8 + 8) + state) / 2**20}
+
+
+def add_point(a) -> dict:
+    """A point measured on its own by ``scale.py --child``, recorded like the points this script runs."""
+    lines = [ln for ln in Path(a.add_point).read_text().splitlines() if ln.startswith("{")]
+    if not lines:
+        raise SystemExit(f"scale.py: no result line in {a.add_point}")
+    r = json.loads(lines[-1])
+    if (r.get("train_per_class"), r.get("test_per_class")) != (a.train, a.test):
+        raise SystemExit(f"scale.py: {a.add_point} has train/test {r.get('train_per_class')}/"
+                         f"{r.get('test_per_class')}, scale.json's workload is {a.train}/{a.test}")
+    r.setdefault("ok", True)
+    r.update({k: v for k, v in counts(r["n_features"], r["n_classes"]).items() if k not in r})
+    data = json.loads((common.RESULTS / "scale.json").read_text())
+    rows = [q for q in data["points"].get(r["backend"], [])
+            if (q["n_features"], q["n_classes"]) != (r["n_features"], r["n_classes"])] + [r]
+    data["points"][r["backend"]] = sorted(rows, key=lambda q: (q["n_classes"], q["n_features"]))
+    data["fits"] = {name: fits(rows) for name, rows in data["points"].items()}
+    common.write("scale", data)
+    figure(data)
+    return data
 
 
 def earlier_points(a) -> dict:
@@ -214,9 +236,13 @@ def main(argv=None) -> dict:
     ap.add_argument("--test", type=int, default=2, help="test traversals per class")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--test-limit", type=int, default=0,
-                    help="run only this many of the test trials (drawn at random; 0: all); recorded per point")
-    ap.add_argument("--timeout", type=float, default=1800, help="seconds per point before it is reported as such")
+                    help="run only this many of the test trials (drawn at random; 0: all, or the backend's "
+                         "harness.TEST_LIMIT); recorded per point")
+    ap.add_argument("--timeout", type=float, default=7200, help="seconds per point before it is reported as such")
     ap.add_argument("--plot-only", action="store_true", help="redraw scale.png from scale.json")
+    ap.add_argument("--add-point", metavar="FILE",
+                    help="record in scale.json the point that `scale.py --child ...` (same --train, --test, --seed) "
+                         "printed into FILE, then refit and redraw")
     a = ap.parse_args(argv)
     if a.plot_only:
         data = json.loads((common.RESULTS / "scale.json").read_text())
@@ -225,14 +251,17 @@ def main(argv=None) -> dict:
     if a.child:
         child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed, a.test_limit or None)
         return {}
+    if a.add_point:
+        return add_point(a)
     names = a.backends or common.backend_names()
     data = {"benchmark": "scale", "machine": common.machine(), "train_per_class": a.train,
             "test_per_class": a.test, "sigma": SIGMA, "seed": a.seed,
             "workload": "compile once; one learning run per class (train traversals back to back, 4 contacts of "
                         "60 steps each); one batched test run (test traversals per class, 3 contacts + readout)",
             "points": earlier_points(a), "unavailable": {}, "fits": {}}
-    extra = ["--test-limit", str(a.test_limit)] if a.test_limit else []
     for name in names:
+        limit = a.test_limit or bk.TEST_LIMIT.get(name)
+        extra = ["--test-limit", str(limit)] if limit else []
         why = common.available(name)
         if why:
             data["unavailable"][name] = why

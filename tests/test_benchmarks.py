@@ -34,6 +34,24 @@ def test_scale_counts_the_networks_own_synapses(tmp_path):
     assert (tmp_path / "scale.png").stat().st_size > 0
 
 
+def test_scale_runs_merge_and_a_point_measured_alone_is_added(tmp_path):
+    small = ("--backends", "numpy", "--classes", "2", "--train", "1", "--test", "1")
+    bench(tmp_path, "scale.py", *small, "--features", "3")
+    bench(tmp_path, "scale.py", *small, "--features", "4")  # keeps the F = 3 point
+    out = bench(tmp_path, "scale.py", "--child", "--backend", "numpy", "--features", "5", "--classes", "2",
+                "--train", "1", "--test", "1", "--test-limit", "1")
+    (tmp_path / "point.txt").write_text(out.stdout)
+    bench(tmp_path, "scale.py", "--add-point", str(tmp_path / "point.txt"), "--train", "1", "--test", "1")
+    rows = json.loads((tmp_path / "scale.json").read_text())["points"]["numpy"]
+    assert [(r["n_features"], r["n_classes"]) for r in rows] == [(3, 2), (4, 2), (5, 2)]
+    assert [r["test_trials"] for r in rows] == [2, 2, 1]
+    assert rows[2]["test"]["trial_steps"] == rows[2]["test"]["steps"]  # one test trial
+    bad = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "scale.py"), "--add-point",
+                          str(tmp_path / "point.txt"), "--train", "2", "--test", "1"], capture_output=True, text=True,
+                         env=dict(os.environ, RANKORDER_BENCH_RESULTS=str(tmp_path)), cwd=ROOT, timeout=120)
+    assert bad.returncode != 0 and "train/test 1/1" in bad.stderr
+
+
 def test_stdp_reference_child_counts_events(tmp_path):
     out = bench(tmp_path, "stdp.py", "--child", "--variant", "reference", "--repeats", "1")
     r = json.loads(out.stdout.strip().splitlines()[-1])

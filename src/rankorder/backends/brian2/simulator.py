@@ -102,9 +102,10 @@ MAPPING = {
 #   after_synapses   post spikes: w = clip(w + (A_plus x_pre - A_minus y_post [pre spiked too]))
 # Weights change only at the synapses of this step's spikes, each once, as in the reference.
 
-_PRE_LEARN = "\n".join(["la = int(learn) * int(sk_post != timestep(t, dt))", "wn = clip(w - Am * y{r}_post, wlo, whi)",
-                        "w = wn * la + w * (1 - la)"])
-_POST_LEARN = "\n".join(["la = int(learn)", "dwq = Ap * x{r}_pre - Am * y{r}_post * int(sk_pre == timestep(t, dt))",
+_PRE_LEARN = "\n".join(["la = int(learn) * int(sk_post != timestep(t, dt))",
+                        "wn = clip(w - Am * y{r}_post, wlo, whi)", "w = wn * la + w * (1 - la)"])
+_POST_LEARN = "\n".join(["la = int(learn)",
+                         "dwq = Ap * x{r}_pre - Am * y{r}_post * int(sk_pre == timestep(t, dt))",
                          "wn = clip(w + dwq, wlo, whi)", "w = wn * la + w * (1 - la)"])
 _STOP_CPP = """
 int rankorder_stop(int now, int last)
@@ -234,7 +235,7 @@ class _Build:
         eqs += [d.format(r=r) for r in range(1, rules + 1) for d, _ in MAPPING["traces"].values()]
         update, threshold, reset = _neuron_code(lay.slots, rules, standalone)
         if rules:  # the traces take this step's spikes before the synapses run (the reset runs with them)
-            reset += "\n" + "\n".join([f"x{r} += 1\ny{r} += 1" for r in range(1, rules + 1)] + ["sk = timestep(t, dt)"])
+            reset += "".join(f"\nx{r} += 1\ny{r} += 1" for r in range(1, rules + 1)) + "\nsk = timestep(t, dt)"
         namespace = {"stim": self.stim}
         if standalone:
             namespace["rankorder_stop"] = _stop_function(b2)
@@ -497,7 +498,8 @@ class CompiledBrian2:
                 steps_out.append(k[keep] + o)
                 idx_out.append(idx[keep])
                 for key, fn in bn.files["history"].items():
-                    hist_rows[key].append(np.fromfile(out / fn, dtype=np.float64).reshape(-1, len(bn.expected[key][0]))[:n])
+                    w = np.fromfile(out / fn, dtype=np.float64)
+                    hist_rows[key].append(w.reshape(-1, len(bn.expected[key][0]))[:n])
                 prev = out
             for key in bn.files["syn"]:
                 self._store_weights(key, np.fromfile(prev / bn.files["syn"][key]["w"], dtype=np.float64))

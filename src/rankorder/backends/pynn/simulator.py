@@ -434,9 +434,9 @@ def _array_connector():
             ps.evaluate()
             pre = _node_ids(projection.pre)[cl[:, 0].astype(int)]
             post = _node_ids(projection.post)[cl[:, 1].astype(int)]
-            nest.Connect(pre, post, "one_to_one",
-                         {"synapse_model": projection.nest_synapse_model, "synapse_label": projection.nest_synapse_label,
-                          "weight": _column(ps["weight"], len(cl)), "delay": _column(ps["delay"], len(cl))})
+            syn = {"synapse_model": projection.nest_synapse_model, "synapse_label": projection.nest_synapse_label,
+                   "weight": _column(ps["weight"], len(cl)), "delay": _column(ps["delay"], len(cl))}
+            nest.Connect(pre, post, "one_to_one", syn)
             projection._sources.update(np.unique(pre).tolist())
             projection._connections = None
             projection._simulator.state.stale_connection_cache = True
