@@ -13,6 +13,7 @@ import platform
 import resource
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -104,8 +105,44 @@ def current_rss_mib() -> float:
 
 
 def mark_baseline() -> None:
-    """Call after the imports: ``emit`` then also reports the peak above this resident size."""
+    """Call after the imports: ``emit`` then also reports the peak above this resident size, and the peak
+    of this process's whole tree (sampled every 0.2 s)."""
     _BASELINE[:] = [current_rss_mib()]
+    threading.Thread(target=_sample_tree, daemon=True).start()
+
+
+_TREE = {"peak_rss_mib": 0.0, "peak_processes": 0}
+
+
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        try:
+            for task in Path(f"/proc/{p}/task").iterdir():
+                todo += [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+def _sample_tree() -> None:
+    """The largest total resident size of this process and all its descendants (a Lava graph runs one Python
+    process per Lava process; a Brian2 standalone binary is one child), and how many processes that was."""
+    page = os.sysconf("SC_PAGE_SIZE") / 2**20
+    while True:
+        total, n = 0.0, 0
+        for p in _descendants(os.getpid()):
+            try:
+                total += int(Path(f"/proc/{p}/statm").read_text().split()[1]) * page
+                n += 1
+            except (OSError, ValueError, IndexError):
+                pass
+        if total > _TREE["peak_rss_mib"]:
+            _TREE.update(peak_rss_mib=total, peak_processes=n)
+        _TREE["max_processes"] = max(_TREE.get("max_processes", 0), n)
+        time.sleep(0.2)
 
 
 def peak_rss_mib() -> float:
@@ -125,6 +162,10 @@ def emit(result: dict) -> None:
     result["peak_rss_mib"] = peak_rss_mib()
     # the largest child process (a Brian2 standalone binary), which runs while this process holds its own arrays
     result["children_peak_rss_mib"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    if _TREE["peak_processes"]:
+        result["tree_peak_rss_mib"] = _TREE["peak_rss_mib"]  # this process and its descendants, sampled
+        result["tree_processes_at_peak"] = _TREE["peak_processes"]
+        result["tree_max_processes"] = _TREE.get("max_processes", 0)
     if _BASELINE:
         result["baseline_rss_mib"] = _BASELINE[0]
         result["peak_above_baseline_mib"] = result["peak_rss_mib"] - _BASELINE[0] + result["children_peak_rss_mib"]

@@ -162,14 +162,24 @@ def fits(rows: list) -> dict:
             [r["simulate_cpu_s"] for r in ok if r["n_classes"] == 77]),
         "exponent_cpu_vs_predicted_events_above_1e5_synapses": fit(
             [r["events_predicted"] for r in big], [r["simulate_cpu_s"] for r in big]),
+        "exponent_wall_vs_predicted_events_above_1e5_synapses": fit(
+            [r["events_predicted"] for r in big], [r["simulate_s"] for r in big]),
         "exponent_events_measured_vs_predicted": fit([r["events_predicted"] for r in ok],
                                                      [r["synaptic_events"] for r in ok]),
         "events_measured_over_predicted": [r["synaptic_events"] / r["events_predicted"] for r in ok],
         "cpu_ns_per_event_above_1e5_synapses": [1e9 * r["simulate_cpu_s"] / r["synaptic_events"] for r in big],
-        "memory_measured_over_predicted": [r["peak_above_baseline_mib"] / r["memory_predicted_mib"] for r in ok],
+        "memory_measured_over_predicted": [memory(r) / r["memory_predicted_mib"] for r in ok],
         "plastic_synapses_match_prediction": all(r["plastic_synapses"] == r["plastic_synapses_predicted"]
                                                  for r in ok),
     }
+
+
+def memory(r: dict) -> float:
+    """Peak memory above the interpreter's baseline: of the whole process tree where it was sampled (a Lava
+    graph's worker processes), else the Python process's peak plus its largest child's."""
+    if "tree_peak_rss_mib" in r:
+        return max(r["tree_peak_rss_mib"] - r["baseline_rss_mib"], r["peak_above_baseline_mib"])
+    return r["peak_above_baseline_mib"]
 
 
 def fit(xs, ys) -> float | None:
@@ -193,8 +203,8 @@ def figure(data: dict) -> None:
             sub = sorted([r for r in ok if r["n_classes"] == c], key=lambda r: r["n_features"])
             kw = dict(marker=markers.get(c, "o"), label=f"{name}, C = {c}")
             axes[0].plot([r["events_predicted"] for r in sub], [r["synaptic_events"] for r in sub], **kw)
-            axes[1].plot([r["events_predicted"] for r in sub], [r["simulate_cpu_s"] for r in sub], **kw)
-            axes[2].plot([r["memory_predicted_mib"] for r in sub], [r["peak_above_baseline_mib"] for r in sub], **kw)
+            axes[1].plot([r["events_predicted"] for r in sub], [r["simulate_s"] for r in sub], **kw)
+            axes[2].plot([r["memory_predicted_mib"] for r in sub], [memory(r) for r in sub], **kw)
     if everything:
         lo = min(r["events_predicted"] for r in everything)
         hi = max(r["events_predicted"] for r in everything)
@@ -204,11 +214,11 @@ def figure(data: dict) -> None:
         axes[2].plot([lo, hi], [lo, hi], "k:", lw=1, label="measured = predicted")
         big = max(everything, key=lambda r: r["events_predicted"])
         xs = np.array([min(r["events_predicted"] for r in everything), big["events_predicted"]])
-        axes[1].plot(xs, big["simulate_cpu_s"] * xs / big["events_predicted"], "k:", lw=1,
+        axes[1].plot(xs, big["simulate_s"] * xs / big["events_predicted"], "k:", lw=1,
                      label="proportional (through the largest)")
-    labels = (("synaptic events predicted  3 (train+test) C^2 F^2 L", "synaptic events measured",
+    labels = (("synaptic events predicted  3 (C train + test trials) C F^2 L", "synaptic events measured",
                "events: measured vs the connectivity's count"),
-              ("synaptic events predicted  3 (train+test) C^2 F^2 L", "CPU seconds (training + test)",
+              ("synaptic events predicted  3 (C train + test trials) C F^2 L", "wall seconds (training + test runs)",
                "simulation cost against the connectivity's count"),
               ("memory predicted (MiB)", "peak memory above baseline (MiB)", "memory: measured vs predicted"))
     for ax, (xl, yl, title) in zip(axes, labels):
