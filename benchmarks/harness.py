@@ -22,6 +22,36 @@ SETTINGS = {
 #: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
 TEST_LIMIT = {"pynn": 8}
 
+#: Lava runs each process of a graph (a LIF per population, a Dense per projection, a source, a recorder) in a
+#: Python process of its own: 46 MiB each, measured (scale.json, lava at C = 2, F = 3: 1,952 MiB over 42 processes)
+LAVA_MIB_PER_PROCESS = 46
+
+
+def not_attempted(name: str, parts: int) -> str | None:
+    """Why a backend cannot run a network of ``parts`` populations and projections on this machine, or None."""
+    if name != "lava":
+        return None
+    # the learning graph and the batched test graph, both alive at the peak, and Lava's own processes:
+    # 2 (16 + 2) + 6 = 42 at C = 2, F = 3, as measured
+    processes = 2 * (parts + 2) + 6
+    need = processes * LAVA_MIB_PER_PROCESS
+    avail = _available_mib()
+    if avail is not None and need > 0.8 * avail:
+        return (f"not attempted: its Lava graphs (learning, batched test) take about {processes} processes, "
+                f"{need / 1024:.1f} GiB "
+                f"({LAVA_MIB_PER_PROCESS} MiB each), {avail / 1024:.1f} GiB available")
+    return None
+
+
+def _available_mib() -> float | None:
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
 
 def compile_network(name: str, network):
     """(compiled, settings used, compile seconds)."""

@@ -41,7 +41,9 @@ def counts(n_features: int, n_classes: int) -> dict:
 
     levels = TraversalParams(n_features, n_classes).levels
     return {"plastic_synapses_predicted": n_classes * n_features * n_features * levels, "levels": levels,
-            "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes}
+            "neurons_predicted": 2 * n_features + n_classes * n_features * levels + n_classes,
+            # features, previous, detect_c, accumulator; relay, replay, ramp and order/gate/cancel/evidence_c
+            "populations_predicted": n_classes + 3, "projections_predicted": 4 * n_classes + 3}
 
 
 def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int,
@@ -78,6 +80,7 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
          "simulate_s": t_sim, "train": counting.totals(True), "test": counting.totals(False),
          "plastic_synapses": plastic, "synapses": sum(p.n_synapses for p in net.projections),
          "neurons": sum(p.size for p in net.populations),
+         "populations": len(net.populations), "projections": len(net.projections),
          "accuracy": float(np.mean(result.decisions() == test_y))}
     r["total_s"] = t_build + t_compile + t_sim
     r["measured_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
@@ -280,9 +283,13 @@ def main(argv=None) -> dict:
         for c in a.classes:
             for f in a.features:
                 pred = counts(f, c)
-                r = common.child("scale.py", "--backend", name, "--features", str(f), "--classes", str(c),
-                                 "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed), *extra,
-                                 timeout=a.timeout)
+                why = bk.not_attempted(name, pred["populations_predicted"] + pred["projections_predicted"])
+                if why:
+                    r = {"ok": False, "error": why, "args": []}
+                else:
+                    r = common.child("scale.py", "--backend", name, "--features", str(f), "--classes", str(c),
+                                     "--train", str(a.train), "--test", str(a.test), "--seed", str(a.seed), *extra,
+                                     timeout=a.timeout)
                 r.update({k: v for k, v in pred.items() if k not in r})
                 r.setdefault("n_features", f)
                 r.setdefault("n_classes", c)

@@ -71,3 +71,17 @@ def test_stdp_brian2_models_give_the_reference_spikes(tmp_path):
         assert got["ok"], got
         assert got["same_input_spikes"] and got["same_output_spikes"], v
         assert got["max_weight_difference"] < 1e-12
+
+
+def test_lava_points_beyond_the_machine_are_not_attempted(monkeypatch):
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import harness
+    import scale
+
+    monkeypatch.setattr(harness, "_available_mib", lambda: 20 * 1024.0)
+    parts = {c: scale.counts(64, c)["populations_predicted"] + scale.counts(64, c)["projections_predicted"]
+             for c in (2, 77)}
+    assert harness.not_attempted("lava", parts[2]) is None
+    why = harness.not_attempted("lava", parts[77])
+    assert why.startswith("not attempted") and "792 processes" in why
+    assert harness.not_attempted("numpy", parts[77]) is None
