@@ -155,3 +155,19 @@ def checked_weights(network: Network, weights: Mapping[str, np.ndarray]) -> dict
             raise RankorderError(f"set_weights: {name!r} needs shape {plastic[name].shape}, got {w.shape}")
         out[name] = w * plastic[name].mask
     return out
+
+
+class HeldWeights:
+    """``weights`` / ``set_weights`` for a backend that keeps the plastic weights itself, in ``self._w``
+    ({name: (pre, post) array}) between runs."""
+
+    network: Network
+    _w: dict[str, np.ndarray]
+
+    @property
+    def weights(self) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self._w.items()}
+
+    def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
+        for name, w in checked_weights(self.network, weights).items():
+            self._w[name] = w

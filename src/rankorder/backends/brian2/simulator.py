@@ -41,7 +41,7 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
+from rankorder.backends.base import HeldWeights, Result, prepare_run, spikes_from_raster
 from rankorder.errors import RankorderError
 from rankorder.io import write_json
 from rankorder.model import Network
@@ -297,7 +297,7 @@ def _segments(biases: dict[str, np.ndarray], trials: int) -> list[tuple[int, int
     return list(zip(cuts[:-1], cuts[1:]))
 
 
-class CompiledBrian2:
+class CompiledBrian2(HeldWeights):
     """One Brian2 build of a network, reused by every run."""
 
     def __init__(self, network: Network, target: str, cache_dir=None, chunk_steps: int | None = None):
@@ -328,15 +328,6 @@ class CompiledBrian2:
             self._build = _Build(b2, network, self._layout, self._chunk)
             self._build.network.run(0 * b2.second, namespace={})  # generate (cython: compile) the code now
         self.timings["compile_s"] = time.perf_counter() - t0
-
-    # weights -------------------------------------------------------------------------------------------
-    @property
-    def weights(self) -> dict[str, np.ndarray]:
-        return {k: v.copy() for k, v in self._w.items()}
-
-    def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        for name, w in checked_weights(self.network, weights).items():
-            self._w[name] = w
 
     def _plastic_arrays(self, learn: dict[str, bool]) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
         """Per plastic Synapses object: (weights, learning switch) of every synapse, in creation order."""

@@ -33,7 +33,7 @@ from typing import Mapping
 
 import numpy as np
 
-from rankorder.backends.base import Result, checked_weights, prepare_run, spikes_from_raster
+from rankorder.backends.base import HeldWeights, Result, prepare_run, spikes_from_raster
 from rankorder.backends.pynn import translation as tr
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network
@@ -86,7 +86,7 @@ def _import(simulator: str):
     return importlib.import_module("pyNN.brian2")
 
 
-class CompiledPyNN:
+class CompiledPyNN(HeldWeights):
     def __init__(self, network: Network, simulator: str):
         self.network = network
         self.simulator = simulator
@@ -107,15 +107,6 @@ class CompiledPyNN:
             if pr.plasticity.w_min != 0.0 and self.simulator == "nest":
                 raise RankorderError(f"backend 'pynn' on NEST: projection {pr.name!r} has STDP w_min = "
                                      f"{pr.plasticity.w_min}; NEST's stdp_synapse bounds weights at 0")
-
-    # weights ------------------------------------------------------------------------------------------
-    @property
-    def weights(self) -> dict[str, np.ndarray]:
-        return {k: v.copy() for k, v in self._w.items()}
-
-    def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        for name, w in checked_weights(self.network, weights).items():
-            self._w[name] = w
 
     # run ----------------------------------------------------------------------------------------------
     def run(self, steps: int, stimulus: Mapping[str, np.ndarray] | None = None,
