@@ -1,7 +1,18 @@
 """What the reference declares: its settings and its one conformance row, its two engines against each other
 (a backend never compares with itself)."""
 
+import os
+
 from rankorder.backends.declaration import Configuration, Declaration, Setting
+
+
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity), the default of ``threads``."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity call on this platform
+        return os.cpu_count() or 1
+
 
 DECLARATION = Declaration(
     name="numpy",
@@ -13,6 +24,8 @@ DECLARATION = Declaration(
         Setting("seed", "int", 0, help="precision fixed: the stochastic rounding of learning"),
         Setting("quantised", "object", None, help="precision fixed: a rankorder.fixed_point.quantise result",
                 hidden=True),
+        Setting("threads", "int", cores(), help="a batched run's trials split across this many threads (>= 1; "
+                "default: the cores this process may use); bit-identical to one thread"),
     ),
     constructs={"LIF": "yes", "periodic reset": "yes", "refractory period": "yes", "delays": "yes",
                 "inhibitory projections": "yes", "explicit masks": "yes", "STDP": "yes", "trials": "yes",

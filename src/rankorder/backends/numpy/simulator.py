@@ -24,6 +24,15 @@ skips work whose result is known (docs/performance.md):
   (every other synapse gets ``W + 0.0``, then a clip that cannot act on a
   weight already within bounds); a trace that is still all zeros is not decayed;
 - spikes are recorded as indices, never as a (trials, steps, size) raster.
+
+A run of several trials (trials are independent; a learning run has one,
+docs/semantics.md) is split, by the setting ``threads``, into contiguous
+blocks of trials run at the same time on that many threads: the C loop is
+called on each block (ctypes releases the GIL for the call), the NumPy loop
+in forked worker processes. Every trial computes the same operations on its
+own state, so the spikes are those of one thread, bit for bit: only the
+shortcuts above are taken per block instead of over all trials, and each
+skips only work whose result is known. A learning run always runs as one.
 """
 
 from __future__ import annotations
@@ -35,7 +44,7 @@ import numpy as np
 
 from rankorder.backends.base import Compiled, checked_weights
 from rankorder.errors import RankorderError
-from rankorder.backends.numpy import kernel
+from rankorder.backends.numpy import kernel, split
 from rankorder.backends.numpy.declared import DECLARATION
 from rankorder.model import Network
 
@@ -148,9 +157,10 @@ class CompiledNumpy(Compiled):
 
     backend = "numpy"
 
-    def __init__(self, network: Network, engine: str = "auto"):
+    def __init__(self, network: Network, engine: str = "auto", threads: int = 1):
         self.network = network
-        self.settings = {}
+        self.settings = {}  # ``threads`` is not recorded: it cannot change a result
+        self.threads = threads
         self._projs = [_Proj(p, network.dt) for p in network.projections]
         if engine == "c" and kernel.load() is None:
             raise RankorderError(f"backend 'numpy': engine 'c' is not available here: {kernel.error()}")
@@ -168,6 +178,11 @@ class CompiledNumpy(Compiled):
             p.clean = bool(np.all((p.w >= p.stdp.w_min) & (p.w <= p.stdp.w_max) | ~p.mask))
 
     def _simulate(self, steps, rasters, trials, learn, biases, record_weights):
+        if self.threads > 1 and trials > 1 and not any(learn.values()):
+            return split.run_blocks(self, steps, rasters, trials, learn, biases, record_weights)
+        return self._simulate_block(steps, rasters, trials, learn, biases, record_weights)
+
+    def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights):
         net = self.network
         if self.engine == "c":
             return self._run_c(steps, rasters, trials, learn, biases, record_weights)
@@ -374,13 +389,15 @@ class NumpyBackend:
 
     def compile(self, network: Network, **settings) -> CompiledNumpy:
         s = DECLARATION.check(settings)
+        if s["threads"] is None or s["threads"] < 1:
+            raise RankorderError(f"backend 'numpy': threads must be an integer >= 1, got {s['threads']!r}")
         if s["precision"] == "fixed":  # Loihi 2 fixed point: rankorder.backends.numpy.fixed_point
             from rankorder.backends.numpy.fixed_point import CompiledFixed
 
             if s["engine"] == "c":
                 raise RankorderError("backend 'numpy': precision 'fixed' has the numpy engine only")
             return CompiledFixed(network, seed=s["seed"], quantised=s["quantised"])
-        return CompiledNumpy(network, s["engine"])
+        return CompiledNumpy(network, s["engine"], s["threads"])
 
 
 BACKEND = NumpyBackend()

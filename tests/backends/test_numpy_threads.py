@@ -1,0 +1,138 @@
+"""The reference's setting ``threads``: a batched run split across threads gives one thread's Result, bit for bit,
+on both engines; the setting is declared and checked."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rankorder import traversal as tv
+from rankorder.backends.numpy import BACKEND, CompiledNumpy, kernel, split
+from rankorder.backends.numpy.declared import DECLARATION, cores
+from rankorder.conformance import scenarios
+from rankorder.errors import RankorderError
+from rankorder.experiments.common import add_noise
+from rankorder.traversal import traversal_network
+from tests.backends.test_numpy_reference import assert_identical, random_network
+
+THREADS = (2, 3)
+
+
+def engines():
+    return ("c", "numpy") if kernel.load() is not None else ("numpy",)
+
+
+def assert_threads_agree(net, runs, weights=None):
+    """Every run, on every engine, gives the same Result (spikes, weights, history, settings) for threads 1, 2, 3."""
+    for engine in engines():
+        compiled = {t: BACKEND.compile(net, engine=engine, threads=t) for t in (1,) + THREADS}
+        for c in compiled.values():
+            if weights:
+                c.set_weights(weights)
+        for r in runs:
+            want = compiled[1].run(**r)
+            for t in THREADS:
+                got = compiled[t].run(**r)
+                assert_identical(want, got)
+                assert got.settings == want.settings and got.backend == want.backend
+
+
+def trained_weights(net, runs):
+    """The weights after the scenario's own learning runs (one trial each), or None."""
+    learning = [r for r in runs if r.get("learning")]
+    if not learning:
+        return None
+    c = BACKEND.compile(net, threads=1)
+    for r in learning:
+        c.run(**r)
+    return c.weights
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("plastic", [False, True])
+def test_conformance_random_networks(seed, plastic):
+    net, runs = scenarios.random_network(seed, plastic)
+    rng = np.random.default_rng(100 + seed)
+    steps = 50
+    batch = {i.name: rng.random((7, steps, i.size)) < 0.2 for i in net.inputs}
+    assert_threads_agree(net, [dict(steps=steps, stimulus=batch),
+                               dict(steps=steps, stimulus=batch, record_weights=True)],
+                         trained_weights(net, runs))
+
+
+@pytest.mark.parametrize("seed", [3, 11, 27])
+def test_random_networks_with_refractory_reset_sparse_masks_and_per_trial_bias(seed):
+    net, rng = random_network(seed)
+    steps = 60
+    learn = {i.name: rng.random((1, steps, i.size)) < 0.3 for i in net.inputs}
+    test = {i.name: rng.random((5, steps, i.size)) < 0.3 for i in net.inputs}
+    first = net.populations[0]
+    assert_threads_agree(net, [dict(steps=steps, stimulus=learn, learning=True),  # one trial: one thread
+                               dict(steps=steps, stimulus=test),
+                               dict(steps=steps, stimulus=test, bias={first.name: rng.uniform(-0.02, 0.08,
+                                                                                              (5, first.size))})])
+
+
+def test_learning_run_then_batch_on_the_traversal_network():
+    rng = np.random.default_rng(4)
+    net = traversal_network(4, 3, levels=6)
+    base = rng.random((3, 3, 4))
+    runs = []
+    for c in range(3):
+        stim, steps = tv.training_stimulus(net, add_noise(np.broadcast_to(base[c], (3, 3, 4)), 0.1, "feature", rng))
+        runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=tv.teacher_bias(net, c)))
+    stim, steps = tv.test_stimulus(net, add_noise(np.repeat(base, 4, axis=0), 0.1, "feature", rng))
+    runs.append(dict(steps=steps, stimulus=stim))
+    assert_threads_agree(net, runs)
+    result = BACKEND.compile(net, threads=1)
+    for r in runs:
+        got = result.run(**r)
+    assert got.trials == 12 and (got.decisions() >= 0).all()
+
+
+def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
+    net, runs = scenarios.stdp_pairs()
+    calls = []
+    real = CompiledNumpy._simulate_block
+    monkeypatch.setattr(CompiledNumpy, "_simulate_block", lambda self, *a: calls.append(a[2]) or real(self, *a))
+    compiled = BACKEND.compile(net, threads=3)
+    compiled.run(**runs[0])
+    assert calls == [1] and runs[0]["learning"]
+    calls.clear()
+    steps = runs[0]["steps"]
+    compiled.run(steps, {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)})
+    assert sorted(calls) == [1] * 7  # 7 trials, up to 12 blocks: one trial each
+
+
+def test_blocks_cover_every_trial_once_in_order():
+    for trials in (2, 3, 7, 400):
+        for threads in (1, 2, 3, 16):
+            spans = split.blocks(trials, threads)
+            assert spans[0][0] == 0 and spans[-1][1] == trials
+            assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
+            assert all(hi > lo for lo, hi in spans)
+            assert len(spans) == min(trials, threads * split.BLOCKS_PER_THREAD)
+
+
+def test_threads_setting_is_declared_with_the_cores_as_default_and_checked():
+    assert DECLARATION.setting("threads").default == cores() == len(os.sched_getaffinity(0))
+    net = scenarios.single_lif()[0]
+    assert BACKEND.compile(net).threads == cores()
+    assert BACKEND.compile(net, threads="2").threads == 2
+    with pytest.raises(RankorderError, match=r"^backend 'numpy': threads must be an integer >= 1, got 0$"):
+        BACKEND.compile(net, threads=0)
+    with pytest.raises(RankorderError, match=r"^backend 'numpy': threads must be an integer, got 'two'$"):
+        BACKEND.compile(net, threads="two")
+    with pytest.raises(RankorderError, match=r"threads must be an integer, got 1.5"):
+        BACKEND.compile(net, threads=1.5)
+
+
+def test_backends_json_lists_threads():
+    p = subprocess.run([sys.executable, "-m", "rankorder", "backends", "--json"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    numpy_row = next(r for r in json.loads(p.stdout) if r["name"] == "numpy")
+    threads = next(s for s in numpy_row["settings"] if s["name"] == "threads")
+    assert threads["type"] == "int" and threads["default"] == cores() and "thread" in threads["help"]
