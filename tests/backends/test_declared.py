@@ -41,7 +41,7 @@ def test_settings_are_checked_by_name_and_choice():
     net, _ = scenarios.single_lif()
     with pytest.raises(RankorderError, match=r"engine must be one of \['auto', 'c', 'numpy'\], got 'gpu'"):
         REFERENCE.compile(net, engine="gpu")
-    with pytest.raises(RankorderError, match="takes settings precision, engine, seed, quantised; got"):
+    with pytest.raises(RankorderError, match="takes settings precision, engine, seed, quantised, threads; got"):
         REFERENCE.compile(net, target="numpy")
     with pytest.raises(RankorderError, match="seed must be an integer"):
         REFERENCE.compile(net, precision="fixed", seed="x")
