@@ -1,5 +1,6 @@
-"""The reference's setting ``threads``: a batched run split across threads gives one thread's Result, bit for bit,
-on both engines; the setting is declared and checked."""
+"""The reference's setting ``threads``: a batched run split into blocks of trials on 1, 2 or 3 threads gives the
+literal loop's Result (tests/backends/literal.py) bit for bit, on both engines; the setting is declared and
+checked."""
 
 import json
 import os
@@ -16,9 +17,10 @@ from rankorder.conformance import scenarios
 from rankorder.errors import RankorderError
 from rankorder.experiments.common import add_noise
 from rankorder.traversal import traversal_network
+from tests.backends.literal import CompiledNumpy as Literal
 from tests.backends.test_numpy_reference import assert_identical, random_network
 
-THREADS = (2, 3)
+THREADS = (1, 2, 3)
 
 
 def engines():
@@ -26,18 +28,18 @@ def engines():
 
 
 def assert_threads_agree(net, runs, weights=None):
-    """Every run, on every engine, gives the same Result (spikes, weights, history, settings) for threads 1, 2, 3."""
-    for engine in engines():
-        compiled = {t: BACKEND.compile(net, engine=engine, threads=t) for t in (1,) + THREADS}
-        for c in compiled.values():
-            if weights:
-                c.set_weights(weights)
-        for r in runs:
-            want = compiled[1].run(**r)
-            for t in THREADS:
-                got = compiled[t].run(**r)
-                assert_identical(want, got)
-                assert got.settings == want.settings and got.backend == want.backend
+    """Every run gives the literal loop's Result (spikes, weights, history), on both engines and threads 1, 2, 3."""
+    literal = Literal(net)
+    compiled = [BACKEND.compile(net, engine=e, threads=t) for e in engines() for t in THREADS]
+    for c in [literal] + compiled:
+        if weights:
+            c.set_weights(weights)
+    for r in runs:
+        want = literal.run(**r)
+        for c in compiled:
+            got = c.run(**r)
+            assert_identical(want, got)
+            assert got.settings == {} and got.backend == "numpy"
 
 
 def trained_weights(net, runs):
@@ -98,13 +100,22 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
     calls = []
     real = CompiledNumpy._simulate_block
     monkeypatch.setattr(CompiledNumpy, "_simulate_block", lambda self, *a: calls.append(a[2]) or real(self, *a))
-    compiled = BACKEND.compile(net, threads=3)
-    compiled.run(**runs[0])
-    assert calls == [1] and runs[0]["learning"]
-    calls.clear()
     steps = runs[0]["steps"]
-    compiled.run(steps, {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)})
-    assert sorted(calls) == [1] * 7  # 7 trials, up to 12 blocks: one trial each
+    batch = {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)}
+    for engine, threads, blocks in [("c", 3, [1] * 7), ("c", 1, [1, 2, 2, 2]), ("numpy", 1, [7]),
+                                    ("numpy", 3, [2, 2, 3])]:
+        if engine not in engines():
+            continue
+        compiled = BACKEND.compile(net, engine=engine, threads=threads)
+        calls.clear()
+        compiled.run(**runs[0])
+        assert calls == [1] and runs[0]["learning"]
+        calls.clear()
+        compiled.run(steps, batch)
+        if engine == "numpy" and threads > 1:  # blocks after the first ran in child processes
+            assert calls == blocks[:1]
+        else:
+            assert sorted(calls) == blocks, (engine, threads)
 
 
 def test_blocks_cover_every_trial_once_in_order():

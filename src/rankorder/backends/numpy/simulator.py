@@ -25,14 +25,9 @@ skips work whose result is known (docs/performance.md):
   weight already within bounds); a trace that is still all zeros is not decayed;
 - spikes are recorded as indices, never as a (trials, steps, size) raster.
 
-A run of several trials (trials are independent; a learning run has one,
-docs/semantics.md) is split, by the setting ``threads``, into contiguous
-blocks of trials run at the same time on that many threads: the C loop is
-called on each block (ctypes releases the GIL for the call), the NumPy loop
-in forked worker processes. Every trial computes the same operations on its
-own state, so the spikes are those of one thread, bit for bit: only the
-shortcuts above are taken per block instead of over all trials, and each
-skips only work whose result is known. A learning run always runs as one.
+A run of several trials (independent, and never learning: docs/semantics.md)
+runs in blocks of trials, at the same time on ``threads`` threads (split.py):
+the result is that of one block, bit for bit.
 """
 
 from __future__ import annotations
@@ -178,7 +173,7 @@ class CompiledNumpy(Compiled):
             p.clean = bool(np.all((p.w >= p.stdp.w_min) & (p.w <= p.stdp.w_max) | ~p.mask))
 
     def _simulate(self, steps, rasters, trials, learn, biases, record_weights):
-        if self.threads > 1 and trials > 1 and not any(learn.values()):
+        if trials > 1 and not any(learn.values()) and (self.threads > 1 or self.engine == "c"):
             return split.run_blocks(self, steps, rasters, trials, learn, biases, record_weights)
         return self._simulate_block(steps, rasters, trials, learn, biases, record_weights)
 

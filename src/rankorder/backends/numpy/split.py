@@ -3,13 +3,19 @@
 Trials of one run are independent copies of the network sharing its weights
 (docs/semantics.md), and a run with several trials never learns, so each
 block of trials is a run of its own: the same step loop on the same weights,
-with its own state. The C loop is called on each block from a pool of
-threads (the kernel is reentrant and ctypes releases the GIL for the call);
-the NumPy loop, which holds the GIL between its array operations, runs its
-blocks in forked worker processes (threads where ``fork`` does not exist).
+with its own state. The C loop runs ``BLOCKS_PER_THREAD`` blocks per thread,
+called from a pool of threads (the kernel is reentrant and ctypes releases
+the GIL for the call); on one thread too, since a block's state stays in
+the CPU's caches from step to step where all trials' would not (blocks of
+trials take 0.7 to 0.8 of the CPU time of one: docs/performance.md). The
+NumPy loop holds the GIL between its array operations, so threads do not
+speed it up, and its cost per step hardly depends on a block's size, so
+blocks do not either: with ``threads`` > 1 it runs one block per thread, one
+in this process and each other in a forked child process that sends its
+spikes back through a pipe (one block where ``fork`` does not exist).
 
-The result is one thread's, bit for bit: a trial's operations and their
-order do not depend on the other trials. What does depend on them is only
+The result is that of all trials in one block, bit for bit: a trial's
+operations and their order do not depend on the other trials. What does depend on them is only
 which work is skipped (a population at a fixed point, a projection with no
 spike), now decided per block, and a skip never changes a value. The
 blocks' spikes, ``(trial, step, neuron)`` sorted, are concatenated in block
@@ -18,21 +24,21 @@ order with their trials offset, which is that same order over all trials.
 
 from __future__ import annotations
 
-import multiprocessing
+import os
+import pickle
+import signal
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-#: blocks per thread: more blocks than threads, so that one slow block (trials of one busy class) does not
-#: leave the other threads idle
+#: blocks per thread (C loop): more blocks than threads, so that one slow block (trials of one busy class) does
+#: not leave the other threads idle
 BLOCKS_PER_THREAD = 4
 
-_job = None  # the run a forked worker computes blocks of (inherited at fork)
 
-
-def blocks(trials: int, threads: int) -> list[tuple[int, int]]:
-    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most BLOCKS_PER_THREAD per thread."""
-    n = min(trials, threads * BLOCKS_PER_THREAD)
+def blocks(trials: int, threads: int, per_thread: int = BLOCKS_PER_THREAD) -> list[tuple[int, int]]:
+    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most ``per_thread`` per thread."""
+    n = min(trials, threads * per_thread)
     edges = [trials * i // n for i in range(n + 1)]
     return list(zip(edges[:-1], edges[1:]))
 
@@ -44,26 +50,62 @@ def _block(job, lo: int, hi: int) -> dict[str, np.ndarray]:
     return spikes
 
 
-def _forked_block(span: tuple[int, int]) -> dict[str, np.ndarray]:
-    return _block(_job, *span)
+def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray]]:
+    """The first span here, each other one in a forked child that pickles its spikes into a pipe."""
+    children = []
+    try:
+        for span in spans[1:]:
+            read_end, write_end = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: compute, send, and leave without running any of the parent's exit code
+                os.close(read_end)
+                try:
+                    data = pickle.dumps((True, _block(job, *span)), protocol=pickle.HIGHEST_PROTOCOL)
+                except BaseException as e:  # noqa: BLE001 - any failure is the parent's to raise
+                    data = pickle.dumps((False, f"{type(e).__name__}: {e}"))
+                try:
+                    with os.fdopen(write_end, "wb") as f:
+                        f.write(data)
+                finally:
+                    os._exit(0)
+            os.close(write_end)
+            children.append((pid, read_end))
+        parts = [_block(job, *spans[0])]
+        for pid, read_end in children:
+            with os.fdopen(read_end, "rb") as f:
+                data = f.read()
+            os.waitpid(pid, 0)
+            ok, value = pickle.loads(data) if data else (False, "the worker process died")
+            if not ok:
+                raise RuntimeError(f"backend 'numpy': a block of trials failed in its worker process: {value}")
+            parts.append(value)
+        children = []
+        return parts
+    finally:
+        for pid, read_end in children:  # after a failure: no child is left behind
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except OSError:
+                pass
 
 
 def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     """``compiled._simulate`` of a run with several trials and no learning, on ``compiled.threads`` threads."""
-    global _job
-    spans = blocks(trials, compiled.threads)
     job = (compiled, steps, rasters, learn, biases)
-    workers = min(compiled.threads, len(spans))
-    if compiled.engine == "numpy" and "fork" in multiprocessing.get_all_start_methods():
-        _job = job
-        try:
-            with multiprocessing.get_context("fork").Pool(workers) as pool:
-                parts = pool.map(_forked_block, spans, chunksize=1)
-        finally:
-            _job = None
+    if compiled.engine == "c":
+        spans = blocks(trials, compiled.threads)
+        if compiled.threads == 1:
+            parts = [_block(job, *span) for span in spans]
+        else:
+            with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
+                parts = list(pool.map(lambda span: _block(job, *span), spans))
+    elif hasattr(os, "fork"):
+        spans = blocks(trials, compiled.threads, per_thread=1)
+        parts = _in_children(job, spans)
     else:
-        with ThreadPoolExecutor(workers) as pool:
-            parts = list(pool.map(lambda span: _block(job, *span), spans))
+        spans = [(0, trials)]
+        parts = [_block(job, 0, trials)]
     spikes = {}
     for name in parts[0]:
         blocks_of_name = []
