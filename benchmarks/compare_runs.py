@@ -54,7 +54,7 @@ def main(argv=None) -> dict:
            "trials": int(sa.trials), "decisions_equal": int((da == db).sum()), "decisions_a": da.tolist(),
            "decisions_b": db.tolist(), "test_spikes_equal": bool(same),
            "max_weight_difference": {p.name: float(np.abs(p.weights - nb.projection(p.name).weights).max())
-                                     for p in na.plastic}}
+                                     for p in na.plastic_projections}}
     common.io.write_json(a.out, out)
     print(out)
     return out

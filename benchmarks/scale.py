@@ -77,7 +77,7 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
     t = time.perf_counter()
     result = train_and_test(counting, train_x, train_y, test_x)
     t_sim = time.perf_counter() - t
-    plastic = sum(p.n_synapses for p in net.plastic)
+    plastic = sum(p.n_synapses for p in net.plastic_projections)
     r = {"backend": name, "settings": settings, "n_features": n_features, "n_classes": n_classes,
          "train_per_class": train, "test_per_class": test, "test_trials": len(test_y), "build_s": t_build,
          "compile_s": t_compile,

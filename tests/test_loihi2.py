@@ -152,9 +152,9 @@ def test_bundle_learns_on_chip_as_the_lava_backend_does(tmp_path):
         np.testing.assert_array_equal(got[pop.name], ref.raster(pop.name), err_msg=pop.name)
     m = json.loads((bundle / "manifest.json").read_text())
     start = {e["name"]: np.asarray(e["weights"]) for e in m["graph"]["projections"]}
-    for pr in trained.plastic:
+    for pr in trained.plastic_projections:
         np.testing.assert_array_equal(got[f"weights:{pr.name}"], c._w[pr.name])
-    assert any(not np.array_equal(got[f"weights:{pr.name}"], start[pr.name]) for pr in trained.plastic)
+    assert any(not np.array_equal(got[f"weights:{pr.name}"], start[pr.name]) for pr in trained.plastic_projections)
 
 
 def _bad(m, path, value):

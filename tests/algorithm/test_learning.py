@@ -2,9 +2,10 @@ import numpy as np
 import pytest
 
 from rankorder.algorithm import (AdaptiveEvidenceAccumulator, DenseBaseline, ExplorationStep, OrderedDenseBaseline,
-                                 STDPParams, TemporalClassifier, accumulate, learn_weights, log_likelihood, score,
+                                 TemporalClassifier, accumulate, learn_weights, log_likelihood, score,
                                  stdp_update, stdp_window)
 from rankorder.experiments.objects import FEATURES, TRAVERSAL_OBJECTS, onsets
+from rankorder.plasticity import STDP
 
 
 def test_stdp_window_signs_and_magnitudes():
@@ -96,7 +97,7 @@ def test_score_on_dict_packets():
     (lambda: TemporalClassifier().fit(np.zeros((2, 0, 3)), [0, 1], onsets(0)), "at least 2 contacts"),
     (lambda: TemporalClassifier(timing="sideways"), "timing"),
     (lambda: DenseBaseline().fit(np.zeros((2, 0, 3)), [0, 1]), "at least one contact"),
-    (lambda: STDPParams(tau_plus=0), "tau_plus"),
+    (lambda: STDP(tau_plus=0), "tau_plus"),
 ])
 def test_bad_arguments(call, fragment):
     with pytest.raises(ValueError, match=fragment):

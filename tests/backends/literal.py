@@ -33,9 +33,9 @@ class _Proj:
         self.diag = p.connector == "one_to_one"
         self.mask = p.mask
         self.w = np.array(p.signed_weights, dtype=float)  # (pre, post); current weights
-        self.stdp = p.plasticity
-        if self.stdp is not None:
-            self.dx, self.dy = self.stdp.trace_decay(dt)
+        self.plasticity = p.plasticity
+        if self.plasticity is not None:
+            self.dx, self.dy = self.plasticity.trace_decay(dt)
 
     def deliver(self, s_pre: np.ndarray) -> np.ndarray:
         """(trials, pre) spikes -> (trials, post) input."""
@@ -51,10 +51,10 @@ class CompiledNumpy:
 
     @property
     def weights(self) -> dict[str, np.ndarray]:
-        return {p.spec.name: p.w.copy() for p in self._projs if p.stdp is not None}
+        return {p.spec.name: p.w.copy() for p in self._projs if p.plasticity is not None}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        plastic = {p.spec.name: p for p in self._projs if p.stdp is not None}
+        plastic = {p.spec.name: p for p in self._projs if p.plasticity is not None}
         for name, w in weights.items():
             if name not in plastic:
                 raise RankorderError(f"set_weights: {name!r} is not a plastic projection")
@@ -83,12 +83,12 @@ class CompiledNumpy:
         out.update(rasters)
         max_delay = max((p.spec.delay for p in self._projs), default=1)
         ring = [np.zeros((max_delay + 1, trials, p.size)) for p in pops]
-        plastic = [p for p in self._projs if p.stdp is not None and learn[p.spec.name]]
+        plastic = [p for p in self._projs if p.plasticity is not None and learn[p.spec.name]]
         for p in plastic:
             p.x = np.zeros((trials, p.w.shape[0]))
             p.y = np.zeros((trials, p.w.shape[1]))
         history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in self._projs
-                   if p.stdp is not None} if record_weights else None
+                   if p.plasticity is not None} if record_weights else None
         spikes_now: dict[str, np.ndarray] = {}
         for k in range(steps):
             slot = k % (max_delay + 1)
@@ -122,12 +122,12 @@ class CompiledNumpy:
                 p.x = p.x * p.dx + s_pre
                 p.y = p.y * p.dy + s_post
                 if s_pre.any() or s_post.any():
-                    p.w += p.stdp.A_plus * np.outer(p.x[0], s_post) - p.stdp.A_minus * np.outer(s_pre, p.y[0])
-                    np.clip(p.w, p.stdp.w_min, p.stdp.w_max, out=p.w)
+                    p.w += p.plasticity.A_plus * np.outer(p.x[0], s_post) - p.plasticity.A_minus * np.outer(s_pre, p.y[0])
+                    np.clip(p.w, p.plasticity.w_min, p.plasticity.w_max, out=p.w)
                     p.w *= p.mask
             if history is not None:
                 for p in self._projs:
-                    if p.stdp is not None:
+                    if p.plasticity is not None:
                         history[p.spec.name][k] = p.w
         return Result(net, steps, trials, {name: spikes_from_raster(r) for name, r in out.items()},
                       self.weights, history, backend="numpy", settings={})

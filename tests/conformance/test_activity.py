@@ -20,7 +20,7 @@ def test_random_networks_are_active(seed):
     for plastic in (False, True):
         net, runs = scenarios.random_network(seed, plastic)
         assert grading.activity(run_all(BACKEND, {}, net, runs), runs) == []
-        assert bool(net.plastic) == plastic or not plastic
+        assert bool(net.plastic_projections) == plastic or not plastic
 
 
 def test_activity_names_a_silent_population_and_a_run_that_learns_nothing():

@@ -7,7 +7,8 @@ import pytest
 import torch
 from tbp.monty.frameworks.models.evidence_matching.learning_module import EvidenceGraphLM
 
-from rankorder.algorithm import STDPParams, alignment, learn_weights
+from rankorder.algorithm import alignment, learn_weights
+from rankorder.plasticity import STDP
 from rankorder.algorithm.scoring import log_likelihood
 from rankorder.errors import RankorderError
 from rankorder.monty import features as F
@@ -55,7 +56,7 @@ def test_update_memory_adds_the_episodes_stdp_weights_to_the_labelled_object(mon
         lm.buffer = FakeBuffer(times, steps, locs)
         lm.detected_object, lm.detected_rotation_r = "mug", None
         lm._update_memory()
-        expected = learn_weights(F.silent_as_nan(times)[None], STDPParams(), expected)
+        expected = learn_weights(F.silent_as_nan(times)[None], STDP(), expected)
     assert stored == ["mug"] * 3  # Monty's own graph update still runs
     assert np.allclose(lm.stdp_weights["mug"], expected)
     assert lm.velocity > 0

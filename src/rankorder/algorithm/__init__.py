@@ -9,12 +9,12 @@ from rankorder.algorithm.dense import DenseBaseline, OrderedDenseBaseline, Trans
 from rankorder.algorithm.pipeline import PipelineClassifier
 from rankorder.algorithm.encoder import SpikeEncoder, arrival_time
 from rankorder.algorithm.scoring import alignment, log_likelihood, score
-from rankorder.algorithm.stdp import STDPParams, learn_weights, packet_times, stdp_update, stdp_window
+from rankorder.algorithm.stdp import learn_weights, packet_times, stdp_update, stdp_window
 from rankorder.algorithm.temporal import ExplorationStep, TemporalClassifier
 
 __all__ = [
     "AdaptiveEvidenceAccumulator", "accumulate", "LatencyDecoder", "DenseBaseline", "OrderedDenseBaseline",
     "TransitionBaseline", "PipelineClassifier",
-    "SpikeEncoder", "arrival_time", "alignment", "log_likelihood", "score", "STDPParams", "learn_weights",
+    "SpikeEncoder", "arrival_time", "alignment", "log_likelihood", "score", "learn_weights",
     "packet_times", "stdp_update", "stdp_window", "ExplorationStep", "TemporalClassifier",
 ]

@@ -34,7 +34,7 @@ from rankorder.algorithm import validation as check
 from rankorder.algorithm.accumulator import AdaptiveEvidenceAccumulator, accumulate
 from rankorder.algorithm.decoder import LatencyDecoder
 from rankorder.algorithm.scoring import alignment, log_likelihood
-from rankorder.algorithm.stdp import STDPParams
+from rankorder.plasticity import STDP
 from rankorder.algorithm.temporal import TemporalClassifier
 
 
@@ -51,10 +51,10 @@ class PipelineClassifier:
     (T, k-1) in radians; ``velocity`` is the LatencyDecoder's assumed speed.
     """
 
-    def __init__(self, velocity: float = 1.0, stdp: STDPParams = STDPParams(), initial_lambda: float = 0.5,
+    def __init__(self, velocity: float = 1.0, plasticity: STDP = STDP(), initial_lambda: float = 0.5,
                  alpha: float = 0.001, feature_scale: float = 0.25):
         self.decoder = LatencyDecoder(velocity)
-        self.temporal = TemporalClassifier(stdp=stdp, timing="relative")
+        self.temporal = TemporalClassifier(plasticity=plasticity, timing="relative")
         self.initial_lambda = check.in_range(initial_lambda, "initial_lambda", 0.0, 1.0)
         self.alpha = check.in_range(alpha, "alpha", 0.0, 1.0)
         self.feature_scale = check.positive(feature_scale, "feature_scale")

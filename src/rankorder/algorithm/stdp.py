@@ -1,33 +1,21 @@
-"""Component 3 (paper Section 5.4): pair-based STDP between consecutive packets."""
+"""Component 3 (paper Section 5.4): pair-based STDP between consecutive packets.
+
+The window's parameters are the network's plasticity rule, :class:`rankorder.plasticity.STDP`
+(``A_plus``, ``A_minus``, ``tau_plus``, ``tau_minus``). The paper's rule has no weight
+bound, so the algorithm ignores the rule's ``w_min``/``w_max``: they bound a network's synapses.
+"""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from rankorder.algorithm import validation as check
+from rankorder.plasticity import STDP
 
 TIMINGS = ("absolute", "relative")
 
 
-@dataclass(frozen=True)
-class STDPParams:
-    """The paper's window: A+ = A- = 0.01, tau+ = tau- = 20 ms."""
-
-    A_plus: float = 0.01
-    A_minus: float = 0.01
-    tau_plus: float = 0.020
-    tau_minus: float = 0.020
-
-    def __post_init__(self) -> None:
-        check.in_range(self.A_plus, "A_plus", 0.0, np.inf, hi_open=True)
-        check.in_range(self.A_minus, "A_minus", 0.0, np.inf, hi_open=True)
-        check.positive(self.tau_plus, "tau_plus")
-        check.positive(self.tau_minus, "tau_minus")
-
-
-def stdp_window(dt: object, params: STDPParams = STDPParams()) -> np.ndarray:
+def stdp_window(dt: object, params: STDP = STDP()) -> np.ndarray:
     """Weight change for ``dt = t_post - t_pre`` (seconds); ``NaN`` (a silent neuron) gives 0."""
     dt = np.asarray(dt, dtype=float)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -40,7 +28,7 @@ def stdp_window(dt: object, params: STDPParams = STDPParams()) -> np.ndarray:
 def stdp_update(W: object, pre_time: object, post_time: object, A_plus: float = 0.01, A_minus: float = 0.01,
                 tau_plus: float = 0.020, tau_minus: float = 0.020) -> np.ndarray:
     """The paper's function, vectorised: ``W + window(post_time - pre_time)`` (broadcasting)."""
-    params = STDPParams(A_plus, A_minus, tau_plus, tau_minus)
+    params = STDP(A_plus, A_minus, tau_plus, tau_minus)
     return np.asarray(W, dtype=float) + stdp_window(np.asarray(post_time, float) - np.asarray(pre_time, float), params)
 
 
@@ -56,7 +44,7 @@ def packet_times(rank_times: np.ndarray, onsets: np.ndarray, timing: str) -> np.
     return rank_times + np.asarray(onsets, dtype=float)[..., None]
 
 
-def transition_dw(times: np.ndarray, params: STDPParams = STDPParams()) -> np.ndarray:
+def transition_dw(times: np.ndarray, params: STDP = STDP()) -> np.ndarray:
     """Weight change of every synapse (i, j) from packet t-1 (pre) to packet t (post).
 
     ``times`` is (..., k, n) pairing times; returns (..., k-1, n, n) with
@@ -67,7 +55,7 @@ def transition_dw(times: np.ndarray, params: STDPParams = STDPParams()) -> np.nd
     return stdp_window(post - pre, params)
 
 
-def learn_weights(times: np.ndarray, params: STDPParams = STDPParams(), w0: np.ndarray | None = None) -> np.ndarray:
+def learn_weights(times: np.ndarray, params: STDP = STDP(), w0: np.ndarray | None = None) -> np.ndarray:
     """Additive STDP over every traversal and transition: (trials, k, n) -> W (n, n).
 
     The paper's rule has no weight bound, so the sum is order independent and

@@ -9,7 +9,8 @@ from rankorder.algorithm.accumulator import AdaptiveEvidenceAccumulator, accumul
 from rankorder.algorithm.decoder import LatencyDecoder
 from rankorder.algorithm.encoder import SpikeEncoder
 from rankorder.algorithm.scoring import alignment, log_likelihood
-from rankorder.algorithm.stdp import STDPParams, learn_weights, packet_times, stdp_window
+from rankorder.algorithm.stdp import learn_weights, packet_times, stdp_window
+from rankorder.plasticity import STDP
 
 
 def _onsets(onsets: object, k: int) -> np.ndarray:
@@ -31,10 +32,10 @@ class TemporalClassifier:
     form used by the exploration loop.
     """
 
-    def __init__(self, encoder: SpikeEncoder | None = None, stdp: STDPParams = STDPParams(),
+    def __init__(self, encoder: SpikeEncoder | None = None, plasticity: STDP = STDP(),
                  timing: str = "relative", lam: float = 0.5):
         self.encoder = encoder or SpikeEncoder()
-        self.stdp = stdp
+        self.plasticity = plasticity
         self.timing = timing
         packet_times(np.zeros((1, 1)), np.zeros(1), timing)  # validates timing
         self.lam = check.in_range(lam, "lam", 0.0, 1.0)
@@ -53,7 +54,7 @@ class TemporalClassifier:
         self.classes_ = np.unique(y)
         if self.classes_.size == 0:
             raise check.RankorderError("labels must name at least one class, got none")
-        self.weights_ = np.stack([learn_weights(times[y == c], self.stdp) for c in self.classes_])
+        self.weights_ = np.stack([learn_weights(times[y == c], self.plasticity) for c in self.classes_])
         return self
 
     def alignments(self, traversals: object, onsets: object) -> np.ndarray:
@@ -87,14 +88,14 @@ class ExplorationStep:
 
     def __init__(self, weights: np.ndarray, encoder: SpikeEncoder | None = None,
                  decoder: LatencyDecoder | None = None, accumulator: AdaptiveEvidenceAccumulator | None = None,
-                 stdp: STDPParams = STDPParams(), timing: str = "relative"):
+                 plasticity: STDP = STDP(), timing: str = "relative"):
         self.weights = np.array(weights, dtype=float)
         if self.weights.ndim != 3 or self.weights.shape[1] != self.weights.shape[2]:
             raise check.RankorderError(f"weights must have shape (C, n, n), got {self.weights.shape}")
         self.encoder = encoder or SpikeEncoder()
         self.decoder = decoder or LatencyDecoder()
         self.accumulator = accumulator or AdaptiveEvidenceAccumulator(self.weights.shape[0])
-        self.stdp = stdp
+        self.plasticity = plasticity
         self.timing = timing
         packet_times(np.zeros((1, 1)), np.zeros(1), timing)  # validates timing
         self._prev: tuple[float, np.ndarray] | None = None  # (arrival time, pairing times)
@@ -111,7 +112,7 @@ class ExplorationStep:
             out["displacement"] = self.decoder.decode_displacement(delta_t, direction)  # 3.
             pre = self._prev[1]
             if learn_class is not None:                                             # 4. STDP
-                self.weights[learn_class] += stdp_window(pair[None, :] - pre[:, None], self.stdp)
+                self.weights[learn_class] += stdp_window(pair[None, :] - pre[:, None], self.plasticity)
             log_lik = log_likelihood(alignment(pre, pair, self.weights))            # 5. score
             self.accumulator.update(log_lik)                                        # 6.
             best = self.accumulator.best_hypothesis

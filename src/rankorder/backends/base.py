@@ -122,7 +122,7 @@ class Backend(Protocol):
 
 def learning_switches(network: Network, learning: bool | Mapping[str, bool]) -> dict[str, bool]:
     """Normalise ``learning`` to {plastic projection: on/off}."""
-    names = [p.name for p in network.plastic]
+    names = [p.name for p in network.plastic_projections]
     if isinstance(learning, bool):
         return {n: learning for n in names}
     unknown = set(learning) - set(names)
@@ -168,7 +168,7 @@ def prepare_run(network: Network, steps: int, stimulus: Mapping[str, np.ndarray]
 
 def checked_weights(network: Network, weights: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     """``set_weights``'s argument checked (plastic projections, shapes) and masked: {name: (pre, post)}."""
-    plastic = {p.name: p for p in network.plastic}
+    plastic = {p.name: p for p in network.plastic_projections}
     out = {}
     for name, w in weights.items():
         if name not in plastic:

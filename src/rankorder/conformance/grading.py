@@ -130,7 +130,7 @@ def activity(refs: Sequence, runs: Sequence[Mapping]) -> list[str]:
     for p in net.populations:
         if not any(len(r.spikes[p.name]) for r in refs):
             problems.append(f"population {p.name!r} never spikes")
-    before = {p.name: np.array(p.weights, float) * p.mask for p in net.plastic}
+    before = {p.name: np.array(p.weights, float) * p.mask for p in net.plastic_projections}
     for r, run in zip(refs, runs):
         if run.get("learning") and before and all(np.array_equal(before[n], r.weights[n]) for n in before):
             problems.append("a learning run changes no weight")

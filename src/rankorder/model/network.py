@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rankorder import _checks as check
 from rankorder.errors import RankorderError
-from rankorder.model import _checks as check
 from rankorder.model.populations import LIF, Input, LatencyInput, SpikeInput
 from rankorder.model.projections import Projection
 
@@ -132,7 +132,8 @@ class Network:
         return self._find(self.populations + self.inputs, name, "population or input").size
 
     @property
-    def plastic(self) -> tuple[Projection, ...]:
+    def plastic_projections(self) -> tuple[Projection, ...]:
+        """The projections whose ``plasticity`` is set, in network order."""
         return tuple(p for p in self.projections if p.plasticity is not None)
 
     def step_of(self, t: float) -> int:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rankorder.model import _checks as check
+from rankorder import _checks as check
 from rankorder.errors import RankorderError
 
 

@@ -1,48 +1,18 @@
-"""Projections between populations, and the STDP rule that can make one plastic."""
+"""Projections between populations; ``plasticity`` (a :class:`rankorder.plasticity.STDP` rule) makes one plastic."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from rankorder import _checks as check
 from rankorder.errors import RankorderError
-from rankorder.model import _checks as check
 from rankorder.model.populations import _arrays_equal
+from rankorder.plasticity import STDP
 
 CONNECTORS = ("one_to_one", "all_to_all", "explicit")
 SIGNS = ("excitatory", "inhibitory")
-
-
-@dataclass(frozen=True)
-class STDP:
-    """Pair-based, all-to-all, additive STDP with hard bounds (docs/semantics.md).
-
-    Times in seconds; the window is ``A_plus * exp(-dt / tau_plus)`` for
-    pre-before-post and ``-A_minus * exp(dt / tau_minus)`` for post-before-pre.
-    """
-
-    A_plus: float = 0.01
-    A_minus: float = 0.01
-    tau_plus: float = 0.020
-    tau_minus: float = 0.020
-    w_min: float = 0.0
-    w_max: float = 1.0
-
-    def __post_init__(self) -> None:
-        for f in ("A_plus", "A_minus"):
-            object.__setattr__(self, f, check.real(getattr(self, f), f"STDP {f}", 0.0))
-        for f in ("tau_plus", "tau_minus"):
-            object.__setattr__(self, f, check.positive(getattr(self, f), f"STDP {f}"))
-        object.__setattr__(self, "w_min", check.real(self.w_min, "STDP w_min", 0.0))
-        object.__setattr__(self, "w_max", check.real(self.w_max, "STDP w_max"))
-        if self.w_max < self.w_min:
-            raise RankorderError(f"STDP w_max ({self.w_max}) must be >= w_min ({self.w_min})")
-
-    def trace_decay(self, dt: float) -> tuple[float, float]:
-        """Per-step decay factors of the pre (tau_plus) and post (tau_minus) traces."""
-        return math.exp(-dt / self.tau_plus), math.exp(-dt / self.tau_minus)
 
 
 @dataclass(frozen=True, eq=False)

@@ -29,9 +29,10 @@ import numpy as np
 from tbp.monty.frameworks.experiments.mode import ExperimentMode
 from tbp.monty.frameworks.models.evidence_matching.learning_module import EvidenceGraphLM
 
-from rankorder.algorithm import AdaptiveEvidenceAccumulator, LatencyDecoder, STDPParams, alignment, learn_weights
+from rankorder.algorithm import AdaptiveEvidenceAccumulator, LatencyDecoder, alignment, learn_weights
 from rankorder.algorithm.scoring import log_likelihood
 from rankorder.errors import RankorderError
+from rankorder.plasticity import STDP
 from rankorder.monty.features import NEURONS, silent_as_nan
 from rankorder.monty.sensor import PACKET
 
@@ -70,7 +71,7 @@ class RankOrderLM(EvidenceGraphLM):
         self.channel, self.displacement = channel, displacement
         self.alignment_gain, self.confidence, self.min_packets = float(alignment_gain), float(confidence), int(min_packets)
         self.initial_lambda, self.lambda_alpha = float(initial_lambda), float(lambda_alpha)
-        self.stdp = STDPParams()
+        self.plasticity = STDP()
         self.stdp_weights: dict[str, np.ndarray] = {}
         self.path_length, self.path_steps = 0.0, 0.0
         self.hypotheses_updater = _DisplacementRewriter(self.hypotheses_updater, self._rewrite_displacement)
@@ -116,7 +117,7 @@ class RankOrderLM(EvidenceGraphLM):
         n = len(NEURONS)
         w = self.stdp_weights.get(label, np.zeros((n, n)))
         if len(times) >= 2:
-            w = learn_weights(times[None], self.stdp, w)
+            w = learn_weights(times[None], self.plasticity, w)
         self.stdp_weights[label] = w
 
     @property

@@ -128,12 +128,12 @@ def footprint(network: Network) -> dict:
     params = {"synaptic_weights": sum(p.n_synapses for p in network.projections),
               "delays": len(network.projections),
               "neuron_parameters": sum(p.size + 4 for p in network.populations),  # bias per neuron; du dv vth refr
-              "stdp_parameters": 6 * len(network.plastic)}
+              "stdp_parameters": 6 * len(network.plastic_projections)}
     max_delay: dict[str, int] = {}
     for pr in network.projections:
         max_delay[pr.post] = max(max_delay.get(pr.post, 0), pr.delay)
     state = {"neuron_state": sum(p.size * (3 if p.refractory else 2) for p in network.populations),  # u, v (+ counter)
-             "stdp_traces": sum(network.size(p.pre) + network.size(p.post) for p in network.plastic),
+             "stdp_traces": sum(network.size(p.pre) + network.size(p.post) for p in network.plastic_projections),
              "delay_buffers": sum(d * network.size(post) for post, d in max_delay.items())}
     n_params, n_state = sum(params.values()), sum(state.values())
     return {"parameters": params, "state": state, "parameter_values": n_params, "state_values": n_state,

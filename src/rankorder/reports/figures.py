@@ -87,7 +87,7 @@ def weights(path: Path, network) -> Path:
         mats = [(f"class {c}", network.projection(plastic(c)).weights[:, :: p.levels]) for c in range(p.n_classes)]
         xlabel, ylabel = "post feature j", "pre feature i (previous contact)"
     else:
-        mats = [(pr.name, pr.weights) for pr in network.plastic]
+        mats = [(pr.name, pr.weights) for pr in network.plastic_projections]
         xlabel, ylabel = "post neuron", "pre neuron"
     if not mats:
         raise RankorderError(f"network {network.name!r} has no plastic projection: no weights to draw")

@@ -140,7 +140,7 @@ def report(run, extra_profiles: Iterable[str | Path] = ()) -> tuple[Path, Path]:
             figures.raster(run.path / name, run.network, run.test.spikes, run.test.steps, trial,
                            f"Trial {trial} ({what}){marks}")
             blocks.append(D.img(name, f"raster of trial {trial}"))
-        if run.network.plastic:
+        if run.network.plastic_projections:
             figures.weights(figdir / "weights.png", run.network)
             blocks += [D.h(2, "Learned weights per class"), D.img(f"{D.FIG_DIR}/weights.png", "learned weights")]
         blocks += count_blocks(m)

@@ -37,10 +37,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rankorder import _checks as check
 from rankorder.algorithm import SpikeEncoder
 from rankorder.algorithm import validation as vcheck
 from rankorder.errors import RankorderError
-from rankorder.model import _checks as check
 from rankorder.model.network import Network, Readout, leak_from_lambda
 from rankorder.model.populations import LIF, LatencyInput, SpikeInput
 from rankorder.model.projections import STDP, Projection
@@ -66,16 +66,16 @@ class TraversalParams:
     w_init: float = 1.0          # initial plastic weight: room for depression above w_min
     w_max: float = 2.0
     lam: float = 1.0             # accumulator retention per contact period (1: no leak)
-    stdp: STDP | None = None     # default: the paper's window with [0, w_max] bounds
+    plasticity: STDP | None = None  # default: the paper's window with [0, w_max] bounds
 
     def __post_init__(self) -> None:
         for f, lo in (("n_features", 1), ("n_classes", 1), ("contacts", 2), ("levels", 1)):
             object.__setattr__(self, f, check.integer(getattr(self, f), f"traversal network {f}", lo))
         for f in ("contact_period", "hold", "dt", "tau_base"):
             check.positive(getattr(self, f), f"traversal network {f}")
-        if self.stdp is None:
-            object.__setattr__(self, "stdp", STDP(w_min=0.0, w_max=self.w_max))
-        if not self.stdp.w_min <= self.w_init <= self.stdp.w_max:
+        if self.plasticity is None:
+            object.__setattr__(self, "plasticity", STDP(w_min=0.0, w_max=self.w_max))
+        if not self.plasticity.w_min <= self.w_init <= self.plasticity.w_max:
             raise RankorderError(f"traversal network w_init must be in [w_min, w_max], got {self.w_init}")
         if self.period_steps < self.min_interval_steps:
             raise RankorderError(f"traversal network contact_period ({self.contact_period} s) is shorter than the "
@@ -110,7 +110,7 @@ class TraversalParams:
     @property
     def s_max(self) -> float:
         """Largest causal sum a detector can see: every previous-packet synapse at w_max."""
-        return self.n_features * self.stdp.w_max
+        return self.n_features * self.plasticity.w_max
 
     @property
     def delta(self) -> float:
@@ -220,7 +220,7 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
         teach_mask = np.zeros((C * n, n * L), dtype=bool)
         teach_mask[c * n:(c + 1) * n] = gate_mask
         projs += [
-            Projection(plastic(c), "previous", detector(c), "all_to_all", p.w_init, delay=1, plasticity=p.stdp),
+            Projection(plastic(c), "previous", detector(c), "all_to_all", p.w_init, delay=1, plasticity=p.plasticity),
             Projection(f"gate_{c}", "echo", detector(c), "explicit", from_stage(3, gate_w), delay=1,
                        mask=from_stage(3, gate_mask)),
             Projection(f"cancel_{c}", "echo", detector(c), "explicit", from_stage(3, gate_w), delay=2,
@@ -246,8 +246,8 @@ def params_of(net: Network) -> TraversalParams:
         raise RankorderError(f"network {net.name!r} was not built by traversal_network")
     kw = {k: int(meta[k]) for k in INT_KEYS}
     kw.update({k: float(meta[k]) for k in FLOAT_KEYS if k in meta})
-    stdp = net.projection(plastic(0)).plasticity
-    return TraversalParams(dt=net.dt, stdp=stdp, **kw)
+    rule = net.projection(plastic(0)).plasticity
+    return TraversalParams(dt=net.dt, plasticity=rule, **kw)
 
 
 def jittered_onsets(shape: tuple[int, int], period: float, jitter: float, rng: np.random.Generator,

@@ -200,7 +200,7 @@ class CompiledLava(Compiled):
             self.quantised = None
             self.pop_params, self.proj_params = float_params(network)
         # plastic weights, (pre, post), in Lava units; the model's view is .weights
-        self._w = {p.name: self.proj_params[p.name].weights.copy() for p in network.plastic}
+        self._w = {p.name: self.proj_params[p.name].weights.copy() for p in network.plastic_projections}
         self._graphs: dict[int, _Graph] = {}
 
     # weights ----------------------------------------------------------------------------------------------

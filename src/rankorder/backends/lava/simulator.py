@@ -59,8 +59,8 @@ class CompiledLava(Compiled):
             self.spec = S.float_spec(network)
         # plastic weights, (post, pre), in Lava units; the model's view is .weights
         proj = {e["name"]: e for e in self.spec["projections"]}
-        self._w = {p.name: np.asarray(proj[p.name]["weights"], float) for p in network.plastic}
-        self._w_max = {p.name: proj[p.name]["learning"]["w_max"] for p in network.plastic}
+        self._w = {p.name: np.asarray(proj[p.name]["weights"], float) for p in network.plastic_projections}
+        self._w_max = {p.name: proj[p.name]["learning"]["w_max"] for p in network.plastic_projections}
         self._version = {name: 0 for name in self._w}
         self._graphs: dict = {}
         self._held: dict = {}  # graph key -> {projection: weight version it holds}

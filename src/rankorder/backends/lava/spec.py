@@ -26,7 +26,7 @@ def refusal(network: Network, precision: str) -> str | None:
         if p.refractory and precision == "fixed":
             return (f"population {p.name!r}: refractory = {p.refractory}: lava-nc 0.10's LIFRefractory has no "
                     f"fixed_pt model")
-    for pr in network.plastic:
+    for pr in network.plastic_projections:
         s = pr.plasticity
         if pr.delay != 1:
             return f"plastic projection {pr.name!r}: delay {pr.delay}: LearningDense has no delay (delay 1 only)"

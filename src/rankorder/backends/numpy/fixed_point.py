@@ -51,8 +51,8 @@ class _FixedProj:
         self.q = q
         self.mask = spec.mask
         self.w = q.weights.astype(np.int64).copy()  # (pre, post) signed mantissas
-        self.stdp = spec.plasticity
-        if self.stdp is not None:
+        self.plasticity = spec.plasticity
+        if self.plasticity is not None:
             r = q.rule
             self.decay_x = float(np.exp(-1.0 / r["x1_tau"]))
             self.decay_y = float(np.exp(-1.0 / r["y1_tau"]))
@@ -82,10 +82,10 @@ class CompiledFixed(Compiled):
     @property
     def weights(self) -> dict[str, np.ndarray]:
         return {p.spec.name: self.quantised.weights_to_model(p.spec.name, p.w) for p in self._projs
-                if p.stdp is not None}
+                if p.plasticity is not None}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        plastic = {p.spec.name: p for p in self._projs if p.stdp is not None}
+        plastic = {p.spec.name: p for p in self._projs if p.plasticity is not None}
         for name, w in checked_weights(self.network, weights).items():
             plastic[name].w = self.quantised.weights_to_lava(name, w)
 
@@ -105,12 +105,12 @@ class CompiledFixed(Compiled):
         out.update(rasters)
         max_delay = max((p.spec.delay for p in self._projs), default=1)
         ring = [np.zeros((max_delay + 1, trials, p.size), np.int64) for p in pops]
-        plastic = [p for p in self._projs if p.stdp is not None and learn[p.spec.name]]
+        plastic = [p for p in self._projs if p.plasticity is not None and learn[p.spec.name]]
         for p in plastic:
             p.x = np.zeros(p.w.shape[0], np.int64)
             p.y = np.zeros(p.w.shape[1], np.int64)
         history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in self._projs
-                   if p.stdp is not None} if record_weights else None
+                   if p.plasticity is not None} if record_weights else None
         spikes_now: dict[str, np.ndarray] = {}
         for k in range(steps):
             slot = k % (max_delay + 1)
@@ -146,7 +146,7 @@ class CompiledFixed(Compiled):
                 self._learn_step(p, spikes_now[p.spec.pre][0], spikes_now[p.spec.post][0])
             if history is not None:
                 for p in self._projs:
-                    if p.stdp is not None:
+                    if p.plasticity is not None:
                         history[p.spec.name][k] = Q.weights_to_model(p.spec.name, p.w)
         return {name: spikes_from_raster(r) for name, r in out.items()}, history
 

@@ -51,12 +51,12 @@ class _Proj:
         self.mask = p.mask
         self.full = bool(p.mask.all())  # every synapse exists: the mask cannot change a weight
         self.w = np.array(p.signed_weights, dtype=float)  # (pre, post); current weights
-        self.stdp = p.plasticity
+        self.plasticity = p.plasticity
         self.clean = True  # plastic weights are within [w_min, w_max] on the mask and 0 off it
-        if self.stdp is not None:
-            self.dx, self.dy = self.stdp.trace_decay(dt)
+        if self.plasticity is not None:
+            self.dx, self.dy = self.plasticity.trace_decay(dt)
         self.mask_u8 = np.ascontiguousarray(p.mask, dtype=np.uint8)
-        self.sparse = (not self.diag and self.stdp is None and p.connector == "explicit"
+        self.sparse = (not self.diag and self.plasticity is None and p.connector == "explicit"
                        and p.mask.sum() <= SPARSE_DENSITY * p.mask.size)
         if self.sparse:  # CSR by presynaptic neuron, columns ascending within a row
             rows, cols = np.nonzero(p.mask)
@@ -96,7 +96,7 @@ class _Proj:
         ``W = clip(W + (A+ x (x) s_post - A- s_pre (x) y))``: with spikes in {0, 1},
         ``x * 1 = x`` and ``A * 0 - ... = 0`` exactly.
         """
-        st = self.stdp
+        st = self.plasticity
         if self.x_live or pre_any:
             np.multiply(self.x, self.dx, out=self.x)
             self.x_live = True
@@ -158,14 +158,14 @@ class CompiledNumpy(Compiled):
 
     @property
     def weights(self) -> dict[str, np.ndarray]:
-        return {p.spec.name: p.w.copy() for p in self._projs if p.stdp is not None}
+        return {p.spec.name: p.w.copy() for p in self._projs if p.plasticity is not None}
 
     def set_weights(self, weights: Mapping[str, np.ndarray]) -> None:
-        plastic = {p.spec.name: p for p in self._projs if p.stdp is not None}
+        plastic = {p.spec.name: p for p in self._projs if p.plasticity is not None}
         for name, w in checked_weights(self.network, weights).items():
             p = plastic[name]
             p.w = w
-            p.clean = bool(np.all((p.w >= p.stdp.w_min) & (p.w <= p.stdp.w_max) | ~p.mask))
+            p.clean = bool(np.all((p.w >= p.plasticity.w_min) & (p.w <= p.plasticity.w_max) | ~p.mask))
 
     def _simulate(self, steps, rasters, trials, learn, biases, record_weights):
         net = self.network
@@ -187,13 +187,13 @@ class CompiledNumpy(Compiled):
         silent = {p.name: np.zeros((trials, p.size), dtype=bool) for p in pops}
         recorded: list[list[tuple[int, np.ndarray, np.ndarray]]] = [[] for _ in pops]
         input_any = {name: r.any(axis=(0, 2)) for name, r in rasters.items()}
-        plastic = [p for p in self._projs if p.stdp is not None and learn[p.spec.name]]
+        plastic = [p for p in self._projs if p.plasticity is not None and learn[p.spec.name]]
         for p in plastic:
             p.x = np.zeros(p.w.shape[0])
             p.y = np.zeros(p.w.shape[1])
             p.x_live = p.y_live = False
         history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in self._projs
-                   if p.stdp is not None} if record_weights else None
+                   if p.plasticity is not None} if record_weights else None
         routes = [(p, p.spec.pre, idx[p.spec.post], p.spec.delay) for p in self._projs]
         spikes_now: dict[str, np.ndarray] = {}
         fired: dict[str, bool] = {}
@@ -258,7 +258,7 @@ class CompiledNumpy(Compiled):
                     p.learn(spikes_now[pre][0], spikes_now[post][0], fired[pre], fired[post])
             if history is not None:
                 for p in self._projs:
-                    if p.stdp is not None:
+                    if p.plasticity is not None:
                         history[p.spec.name][k] = p.w
         return {p.name: _spike_array(recorded[i], trials) for i, p in enumerate(pops)}, history
 
@@ -287,14 +287,14 @@ class CompiledNumpy(Compiled):
                                                                              for p in pops]
         fired = np.zeros(n_in + len(pops), dtype=np.uint8)
         projs = self._projs
-        on = [p.stdp is not None and learn[p.spec.name] for p in projs]
+        on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
         kind = kernel.i64([0 if p.diag else 2 if p.sparse else 1 for p in projs])
         tmp = np.zeros(max([p.w.shape[1] for p in projs], default=1))
-        stdp = [p.stdp for p in projs]
-        par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in stdp])
+        rules = [p.plasticity for p in projs]
+        par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in rules])
                for f in ("A_plus", "A_minus", "w_min", "w_max")}
-        dx = kernel.f64([p.dx if p.stdp is not None else 0.0 for p in projs])
-        dy = kernel.f64([p.dy if p.stdp is not None else 0.0 for p in projs])
+        dx = kernel.f64([p.dx if p.plasticity is not None else 0.0 for p in projs])
+        dy = kernel.f64([p.dy if p.plasticity is not None else 0.0 for p in projs])
         xs = [np.zeros(p.w.shape[0]) if o else None for p, o in zip(projs, on)]
         ys = [np.zeros(p.w.shape[1]) if o else None for p, o in zip(projs, on)]
         live = [np.zeros(len(projs), dtype=np.uint8) for _ in range(2)]
@@ -320,7 +320,7 @@ class CompiledNumpy(Compiled):
         learn_u8 = kernel.u8(on or [0])
         full = kernel.u8([p.full for p in projs] or [0])
         history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in projs
-                   if p.stdp is not None} if record_weights else None
+                   if p.plasticity is not None} if record_weights else None
         k = 0
         while k < steps:
             k_end = k + 1 if record_weights else steps
@@ -341,7 +341,7 @@ class CompiledNumpy(Compiled):
             k = done
             if history is not None and done == k_end:
                 for p in projs:
-                    if p.stdp is not None:
+                    if p.plasticity is not None:
                         history[p.spec.name][k - 1] = p.w
         for p, c in zip(projs, clean):
             p.clean = bool(c)

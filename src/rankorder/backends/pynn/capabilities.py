@@ -22,7 +22,7 @@ def refusal(network: Network, simulator: str = "nest", **_) -> str | None:
         if p.reset_interval and not (tr.cell(p, network.dt * 1e3).swapped or p.du >= 1.0):
             return (f"population {p.name!r} has reset_interval with du = {p.du} and dv = {p.dv}; NEST can clear "
                     f"its voltage only, so it needs du = 1 or dv = 1 (or use --simulator brian2)")
-    for pr in network.plastic:
+    for pr in network.plastic_projections:
         if pr.plasticity.w_min != 0.0:
             return f"projection {pr.name!r} has STDP w_min = {pr.plasticity.w_min}; NEST's stdp_synapse bounds " \
                    f"weights at 0"

@@ -95,7 +95,7 @@ class CompiledPyNN(HeldWeights):
         self.sim = _import(simulator)
         self.dt_ms = network.dt * 1e3
         self.cells = {p.name: tr.cell(p, self.dt_ms) for p in network.populations}
-        self._w = {p.name: np.array(p.weights, float) for p in network.plastic}
+        self._w = {p.name: np.array(p.weights, float) for p in network.plastic_projections}
         self._check()
 
     def _check(self) -> None:

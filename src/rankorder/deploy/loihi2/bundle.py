@@ -50,7 +50,7 @@ def manifest(network: Network, source=None) -> dict:
             "weight_gain": {n: qp.gain for n, qp in q.projs.items()},
             "stdp": {pr.name: {"A_plus": pr.plasticity.A_plus, "A_minus": pr.plasticity.A_minus,
                                "tau_plus": pr.plasticity.tau_plus, "tau_minus": pr.plasticity.tau_minus,
-                               "w_min": pr.plasticity.w_min, "w_max": pr.plasticity.w_max} for pr in net.plastic},
+                               "w_min": pr.plasticity.w_min, "w_max": pr.plasticity.w_max} for pr in net.plastic_projections},
             "readout": None if net.readout is None else {"population": net.readout.population,
                                                          "rule": net.readout.rule, "tie": net.readout.tie},
             "quantisation_errors": q.errors}

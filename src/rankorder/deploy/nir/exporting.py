@@ -104,7 +104,7 @@ def foreign_view(net: Network) -> list[str]:
     refr = [p.name for p in net.populations if p.refractory]
     if refr:
         hidden.append(f"refractory periods of {', '.join(refr)}: NIR's CubaLIF has none")
-    plastic = [pr.name for pr in net.plastic]
+    plastic = [pr.name for pr in net.plastic_projections]
     if plastic:
         hidden.append(f"STDP on {', '.join(plastic)}: NIR has no plasticity node (the frozen weights are exported)")
     latency = [i.name for i in net.inputs if isinstance(i, LatencyInput)]
