@@ -28,7 +28,8 @@ def _run(prediction: str, task: str, seeds: int, method: str, objects, train, te
          out: Path, json_out: bool, progress: bool) -> None:
     from rankorder import budget
     from rankorder.experiments import predictions
-    from rankorder.experiments.common import Options, method_list, write_outputs
+    from rankorder.experiments.common import Options, write_outputs
+    from rankorder.experiments.methods import method_list
 
     params = {}
     if objects is not None:

@@ -57,21 +57,6 @@ class Options:
         return d
 
 
-def method_list(methods, option: str = "methods") -> list[str]:
-    """A list of method names from ``"a,b"`` or ``["a", "b"]``, each checked against the methods registry."""
-    from rankorder.experiments import methods as M
-
-    items = methods.split(",") if isinstance(methods, str) else methods
-    if not isinstance(items, list) or not all(isinstance(m, str) for m in items):
-        raise check.RankorderError(f"{option} must be a comma-separated string or a list of method names, "
-                                   f"got {methods!r}")
-    names = [m.strip() for m in items]
-    if "" in names:
-        raise check.RankorderError(f"{option} has an empty method name at position {names.index('') + 1} "
-                                   f"in {methods!r}")
-    return list(M.check_methods(names))
-
-
 def check_backend_settings(backend: str, settings: dict) -> dict:
     """Refuse, before any work, backend settings the chosen backend does not take (``--target`` etc.)."""
     if not settings:

@@ -60,6 +60,19 @@ def check_methods(methods) -> tuple[str, ...]:
     return methods
 
 
+def method_list(methods, option: str = "methods") -> list[str]:
+    """A list of method names from ``"a,b"`` or ``["a", "b"]``, each checked against the methods registry."""
+    items = methods.split(",") if isinstance(methods, str) else methods
+    if not isinstance(items, list) or not all(isinstance(m, str) for m in items):
+        raise check.RankorderError(f"{option} must be a comma-separated string or a list of method names, "
+                                   f"got {methods!r}")
+    names = [m.strip() for m in items]
+    if "" in names:
+        raise check.RankorderError(f"{option} has an empty method name at position {names.index('') + 1} "
+                                   f"in {methods!r}")
+    return list(check_methods(names))
+
+
 def nearest_neighbour(train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray) -> np.ndarray:
     """1-NN on flattened sequences, by the expanded squared distance (one matrix product)."""
     a = test_x.reshape(len(test_x), -1)

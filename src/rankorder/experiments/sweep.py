@@ -26,7 +26,7 @@ from rankorder.errors import reading
 from rankorder.experiments import methods as M
 from rankorder.experiments import predictions as P
 from rankorder.experiments import progress
-from rankorder.experiments.common import Options, markdown_table, method_list
+from rankorder.experiments.common import Options, markdown_table
 
 ENTRY_KEYS = {"prediction", "task", "methods", "value", "params", "timing"}
 
@@ -103,7 +103,7 @@ def expand(cfg: dict) -> list[dict]:
         axes.update({f"params.{k}": v for k, v in params.items()})
         names = list(axes)
         grids = [v if isinstance(v, list) else [v] for v in axes.values()]
-        methods = method_list(entry.get("methods", list(M.DEFAULT_METHODS)), f"grid entry {i}: methods")
+        methods = M.method_list(entry.get("methods", list(M.DEFAULT_METHODS)), f"grid entry {i}: methods")
         for combo in itertools.product(*grids):
             d = dict(zip(names, combo))
             pred = P.check_prediction(d.pop("prediction"))
