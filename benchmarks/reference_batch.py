@@ -1,16 +1,16 @@
 """Batched test trials on the reference, on one thread and on two (the numpy backend's setting ``threads``).
 
 Two workloads, each trained once (learning runs have one trial and run on one thread), then the same test
-batch run on a network compiled with ``threads=1`` and one with ``threads=2`` (same weights, same stimulus),
-alternately ``--repeats`` times:
+batch, on the same compiled network and weights, run with ``threads=1`` and ``threads=2``, and once more as one
+block on one thread (``one_block``: how a batch ran before it was split), alternately ``--repeats`` times:
 
 - ``traversals_400``: the traversal network (3 features, 2 objects), 400 test traversals;
 - ``scale_77x64``: the traversal network at 77 classes x 64 features, 2 training and 2 test traversals per
   class, drawn as benchmarks/scale.py draws them (154 test trials).
 
-Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best one-thread wall over best
-two-thread wall), whether decisions and every population's spikes are identical, and the load average
-before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
+Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best ``threads=1`` wall over best
+``threads=2`` wall), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
+in all three, and the load average before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
 
     .venv/bin/python benchmarks/reference_batch.py                  # both workloads
     .venv/bin/python benchmarks/reference_batch.py --only traversals_400
@@ -31,13 +31,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 from rankorder import backends, io  # noqa: E402
+from rankorder.backends.numpy import split  # noqa: E402
 from rankorder.experiments.common import add_noise  # noqa: E402
 from rankorder.experiments.network import train_and_test  # noqa: E402
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
 from rankorder.traversal import test_stimulus, traversal_network  # noqa: E402
 
 OUT = common.RESULTS / "reference_batch.json"
-THREADS = (1, 2)
+BLOCKS = split.BLOCKS_PER_THREAD
 
 
 def traversals_400(trials_per_object: int = 200, train: int = 50):
@@ -61,36 +62,42 @@ def scale_77x64(n_features: int = 64, n_classes: int = 77, train: int = 2, test:
 WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 
 
+#: what is timed: (threads, blocks per thread); "one_block" is a one-thread run as before runs were split
+VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
+
+
 def measure(name: str, repeats: int) -> dict:
     load_before = list(os.getloadavg())
     net, train_x, train_y, test_x = WORKLOADS[name]()
-    numpy_backend = backends.get("numpy")
-    compiled = {t: numpy_backend.compile(net, threads=t) for t in THREADS}
-    train_s = _train(compiled[1], train_x, train_y)
-    compiled[2].set_weights(compiled[1].weights)
+    compiled = backends.get("numpy").compile(net, threads=1)  # one network (the 77 x 64 one is large)
+    train_s = _train(compiled, train_x, train_y)
     stim, steps = test_stimulus(net, test_x)
-    runs = {t: [] for t in THREADS}
-    results = {}
+    runs = {v: [] for v in VARIANTS}
+    spikes = {}
     for _ in range(repeats):
-        for t in THREADS:
+        for v, (threads, per_thread) in VARIANTS.items():
+            compiled.threads, split.BLOCKS_PER_THREAD = threads, per_thread or BLOCKS
             w0, c0 = time.perf_counter(), time.process_time()
-            r = compiled[t].run(steps, stim)
-            runs[t].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0})
-            results[t] = r
+            r = compiled.run(steps, stim)
+            runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0})
+            spikes[v], decisions = r.spikes, r.decisions()
+            spikes[v + "_decisions"] = decisions
             del r
-    one, two = results[1], results[2]
-    best = {t: min(x["wall_s"] for x in runs[t]) for t in THREADS}
+    split.BLOCKS_PER_THREAD = BLOCKS
+    best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
+    one, two = spikes["threads_1"], spikes["threads_2"]
     return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
-            "neurons": sum(p.size for p in net.populations), "engine": compiled[1].engine,
-            "train_s": train_s, "repeats": repeats,
-            "threads_1": {"best_wall_s": best[1], "runs": runs[1]},
-            "threads_2": {"best_wall_s": best[2], "runs": runs[2]},
-            "speedup": best[1] / best[2],
-            "identical_decisions": bool(np.array_equal(one.decisions(), two.decisions())),
-            "identical_spikes": one.spikes.keys() == two.spikes.keys()
-            and all(np.array_equal(one.spikes[k], two.spikes[k]) for k in one.spikes),
-            "decided": int(np.sum(one.decisions() >= 0)),
-            "spikes": int(sum(len(s) for s in one.spikes.values())),
+            "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
+            "blocks_per_thread": BLOCKS, "train_s": train_s, "repeats": repeats,
+            **{v: {"best_wall_s": best[v], "runs": runs[v]} for v in VARIANTS},
+            "speedup": best["threads_1"] / best["threads_2"],
+            "speedup_over_one_block": best["one_block"] / best["threads_2"],
+            "identical_decisions": all(np.array_equal(spikes["threads_1_decisions"], spikes[v + "_decisions"])
+                                       for v in VARIANTS),
+            "identical_spikes": all(one.keys() == spikes[v].keys()
+                                    and all(np.array_equal(one[k], spikes[v][k]) for k in one) for v in VARIANTS),
+            "decided": int(np.sum(spikes["threads_1_decisions"] >= 0)),
+            "spikes": int(sum(len(s) for s in one.values())),
             "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
 
 
@@ -113,7 +120,7 @@ def main(argv=None) -> dict:
     for name in [a.only] if a.only else list(WORKLOADS):
         out["workloads"][name] = measure(name, a.repeats or (5 if name == "traversals_400" else 2))
         print(name, json.dumps({k: v for k, v in out["workloads"][name].items()
-                                if k not in ("threads_1", "threads_2")}), flush=True)
+                                if k not in VARIANTS}), flush=True)
     io.write_json(OUT, out)
     return out
 

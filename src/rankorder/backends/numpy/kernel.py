@@ -128,9 +128,14 @@ def error() -> str | None:
     return _error
 
 
+def addr(a: np.ndarray | None) -> int:
+    """The data pointer of ``a`` (None -> NULL)."""
+    return 0 if a is None else a.__array_interface__["data"][0]
+
+
 def ptrs(arrays) -> np.ndarray:
     """An array of the data pointers of ``arrays`` (None -> NULL), to pass as ``T **``."""
-    return np.array([0 if a is None else a.ctypes.data for a in arrays], dtype=np.uintp)
+    return np.array([addr(a) for a in arrays], dtype=np.uintp)
 
 
 def i64(values) -> np.ndarray:

@@ -32,14 +32,13 @@ the result is that of one block, bit for bit.
 
 from __future__ import annotations
 
-import ctypes
 from typing import Mapping
 
 import numpy as np
 
 from rankorder.backends.base import Compiled, checked_weights
 from rankorder.errors import RankorderError
-from rankorder.backends.numpy import kernel, split
+from rankorder.backends.numpy import c_loop, kernel, split
 from rankorder.backends.numpy.declared import DECLARATION
 from rankorder.model import Network
 
@@ -157,6 +156,7 @@ class CompiledNumpy(Compiled):
         self.settings = {}  # ``threads`` is not recorded: it cannot change a result
         self.threads = threads
         self._projs = [_Proj(p, network.dt) for p in network.projections]
+        self._c_static = None  # the C loop's arguments that no run changes (c_loop.Static), built at the first run
         if engine == "c" and kernel.load() is None:
             raise RankorderError(f"backend 'numpy': engine 'c' is not available here: {kernel.error()}")
         self.engine = engine if engine != "auto" else ("c" if kernel.load() is not None else "numpy")
@@ -273,96 +273,7 @@ class CompiledNumpy(Compiled):
         return {p.name: _spike_array(recorded[i], trials) for i, p in enumerate(pops)}, history
 
     def _run_c(self, steps, rasters, trials, learn, biases, record_weights):
-        net, lib = self.network, kernel.load()
-        I64, P = ctypes.c_int64, ctypes.c_void_p
-        pops, inputs = net.populations, net.inputs
-        n_in = len(inputs)
-        src = {inp.name: s for s, inp in enumerate(inputs)} | {p.name: n_in + i for i, p in enumerate(pops)}
-        pidx = {p.name: i for i, p in enumerate(pops)}
-        depth = [1 + max((q.spec.delay for q in self._projs if q.spec.post == p.name), default=0) for p in pops]
-        size = kernel.i64([p.size for p in pops])
-        keep = [kernel.f64([1.0 - getattr(p, f) for p in pops]) for f in ("du", "dv")]
-        # a bias shared by every trial is passed once (run_biases broadcasts it: stride 0 over trials)
-        shared = kernel.u8([biases[p.name].strides[0] == 0 for p in pops] or [0])
-        bias = [kernel.f64(biases[p.name][0] if sh else biases[p.name]) for p, sh in zip(pops, shared)]
-        u = [np.zeros(trials * p.size) for p in pops]
-        v = [np.zeros(trials * p.size) for p in pops]
-        ref_end = [np.full(trials * p.size if p.refractory else 1, -1, dtype=np.int64) for p in pops]
-        ring = [np.zeros(d * trials * p.size) for d, p in zip(depth, pops)]
-        pending = [np.zeros(d, dtype=np.uint8) for d in depth]
-        stable = np.zeros(len(pops), dtype=np.uint8)
-        rest = np.zeros(len(pops), dtype=np.uint8)
-        raster = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
-        spk = [np.zeros(trials * i.size, dtype=np.uint8) for i in inputs] + [np.zeros(trials * p.size, dtype=np.uint8)
-                                                                             for p in pops]
-        fired = np.zeros(n_in + len(pops), dtype=np.uint8)
-        projs = self._projs
-        on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
-        kind = kernel.i64([0 if p.diag else 2 if p.sparse else 1 for p in projs])
-        tmp = np.zeros(max([p.w.shape[1] for p in projs], default=1))
-        rules = [p.plasticity for p in projs]
-        par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in rules])
-               for f in ("A_plus", "A_minus", "w_min", "w_max")}
-        dx = kernel.f64([p.dx if p.plasticity is not None else 0.0 for p in projs])
-        dy = kernel.f64([p.dy if p.plasticity is not None else 0.0 for p in projs])
-        xs = [np.zeros(p.w.shape[0]) if o else None for p, o in zip(projs, on)]
-        ys = [np.zeros(p.w.shape[1]) if o else None for p, o in zip(projs, on)]
-        live = [np.zeros(len(projs), dtype=np.uint8) for _ in range(2)]
-        clean = kernel.u8([p.clean for p in projs])
-        n_out = np.zeros(1, dtype=np.int64)
-        total = trials * (int(size.sum()) + sum(i.size for i in inputs))
-        out = np.empty((2 * total + (1 << 16), 4), dtype=np.int64)  # grows (doubling) when a step might not fit
-        keepalive = [kernel.ptrs(a) for a in (bias, u, v, ref_end, ring, pending, raster, spk, [p.w for p in projs],
-                                               [p.indptr if p.sparse else None for p in projs],
-                                               [p.indices if p.sparse else None for p in projs],
-                                               [p.data if p.sparse else None for p in projs],
-                                               [p.mask_u8 for p in projs], xs, ys)]
-        (pb, pu, pv, pre_end, pring, ppend, prast, pspk, pw, pptr, pind, pdat, pmask, px, py) = [
-            P(a.ctypes.data) for a in keepalive]
-        depth_arr = kernel.i64(depth)
-        fixed = [I64(trials), I64(steps), I64(len(pops)), P(size.ctypes.data), P(depth_arr.ctypes.data)]
-        meta = [kernel.i64([getattr(p, f) for p in pops]) for f in ("refractory", "reset_interval", "reset_offset")]
-        vth = kernel.f64([p.vth for p in pops])
-        in_size = kernel.i64([i.size for i in inputs] or [0])
-        pre = kernel.i64([src[p.spec.pre] for p in projs] or [0])
-        post = kernel.i64([pidx[p.spec.post] for p in projs] or [0])
-        delay = kernel.i64([p.spec.delay for p in projs] or [0])
-        learn_u8 = kernel.u8(on or [0])
-        full = kernel.u8([p.full for p in projs] or [0])
-        history = {p.spec.name: np.empty((steps,) + p.w.shape) for p in projs
-                   if p.plasticity is not None} if record_weights else None
-        k = 0
-        while k < steps:
-            k_end = k + 1 if record_weights else steps
-            args = [I64(k), I64(k_end)] + fixed + [P(a.ctypes.data) for a in meta] + [
-                P(keep[0].ctypes.data), P(keep[1].ctypes.data), P(vth.ctypes.data), pb, P(shared.ctypes.data), pu, pv,
-                pre_end, pring, ppend, P(stable.ctypes.data), P(rest.ctypes.data), I64(n_in), P(in_size.ctypes.data), prast, pspk, P(fired.ctypes.data),
-                I64(len(projs)), P(pre.ctypes.data), P(post.ctypes.data), P(delay.ctypes.data), P(kind.ctypes.data),
-                pw, pptr, pind, pdat, P(tmp.ctypes.data), P(learn_u8.ctypes.data)] + [
-                P(par[f].ctypes.data) for f in ("A_plus", "A_minus")] + [
-                P(dx.ctypes.data), P(dy.ctypes.data), P(par["w_min"].ctypes.data), P(par["w_max"].ctypes.data),
-                P(full.ctypes.data), pmask, px, py, P(live[0].ctypes.data), P(live[1].ctypes.data),
-                P(clean.ctypes.data), P(out.ctypes.data), P(n_out.ctypes.data), I64(len(out))]
-            done = lib.ro_run(*args)
-            if done < 0:
-                raise MemoryError("the reference's compiled loop could not allocate its work buffer")
-            if done < k_end:  # the spike buffer is full: grow it and go on from the step it stopped at
-                out = np.concatenate([out, np.empty_like(out)])
-            k = done
-            if history is not None and done == k_end:
-                for p in projs:
-                    if p.plasticity is not None:
-                        history[p.spec.name][k - 1] = p.w
-        for p, c in zip(projs, clean):
-            p.clean = bool(c)
-        rec = out[: int(n_out[0])]
-        order = np.argsort(rec[:, 0] * trials + rec[:, 1], kind="stable")
-        rec = rec[order]
-        bounds = np.searchsorted(rec[:, 0], np.arange(len(pops) + n_in + 1))
-        spikes = {}
-        for i, name in enumerate([p.name for p in pops] + [inp.name for inp in inputs]):
-            spikes[name] = np.ascontiguousarray(rec[bounds[i]:bounds[i + 1], 1:])
-        return spikes, history
+        return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights)
 
 
 def _spike_array(rec: list[tuple[int, np.ndarray, np.ndarray]], trials: int) -> np.ndarray:

@@ -36,9 +36,10 @@ import numpy as np
 BLOCKS_PER_THREAD = 4
 
 
-def blocks(trials: int, threads: int, per_thread: int = BLOCKS_PER_THREAD) -> list[tuple[int, int]]:
-    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most ``per_thread`` per thread."""
-    n = min(trials, threads * per_thread)
+def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tuple[int, int]]:
+    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most ``per_thread`` (default
+    BLOCKS_PER_THREAD) per thread."""
+    n = min(trials, threads * (per_thread or BLOCKS_PER_THREAD))
     edges = [trials * i // n for i in range(n + 1)]
     return list(zip(edges[:-1], edges[1:]))
 
