@@ -13,7 +13,7 @@ Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (bes
 in all three, and the load average before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
 
     .venv/bin/python benchmarks/reference_batch.py                  # both workloads
-    .venv/bin/python benchmarks/reference_batch.py --only traversals_400
+    .venv/bin/python benchmarks/reference_batch.py --only traversals_400 [--engine numpy]
 """
 
 from __future__ import annotations
@@ -66,10 +66,10 @@ WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
 
 
-def measure(name: str, repeats: int) -> dict:
+def measure(name: str, repeats: int, engine: str = "auto") -> dict:
     load_before = list(os.getloadavg())
     net, train_x, train_y, test_x = WORKLOADS[name]()
-    compiled = backends.get("numpy").compile(net, threads=1)  # one network (the 77 x 64 one is large)
+    compiled = backends.get("numpy").compile(net, threads=1, engine=engine)  # one network (77 x 64 is large)
     train_s = _train(compiled, train_x, train_y)
     stim, steps = test_stimulus(net, test_x)
     runs = {v: [] for v in VARIANTS}
@@ -111,15 +111,19 @@ def _train(compiled, train_x, train_y) -> float:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=sorted(WORKLOADS), help="one workload (the file keeps the other's entry)")
+    ap.add_argument("--engine", choices=["auto", "c", "numpy"], default="auto",
+                    help="the reference's engine (numpy: recorded under <workload>_numpy)")
     ap.add_argument("--repeats", type=int, default=None,
                     help="test runs per thread count, alternating (default: 5 for traversals_400, 2 for scale_77x64)")
     a = ap.parse_args(argv)
-    old = json.loads(OUT.read_text()) if a.only and OUT.exists() else {}
-    out = {"benchmark": "reference_batch", "command": "python benchmarks/reference_batch.py " + " ".join(argv or sys.argv[1:]),
-           "machine": common.machine(), "workloads": dict(old.get("workloads", {}))}
+    old = json.loads(OUT.read_text()) if (a.only or a.engine == "numpy") and OUT.exists() else {}
+    command = " ".join(["python benchmarks/reference_batch.py"] + list(sys.argv[1:] if argv is None else argv))
+    out = {"benchmark": "reference_batch", "machine": common.machine(), "workloads": dict(old.get("workloads", {}))}
     for name in [a.only] if a.only else list(WORKLOADS):
-        out["workloads"][name] = measure(name, a.repeats or (5 if name == "traversals_400" else 2))
-        print(name, json.dumps({k: v for k, v in out["workloads"][name].items()
+        key = name + ("_numpy" if a.engine == "numpy" else "")
+        out["workloads"][key] = {"command": command, "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                                 **measure(name, a.repeats or (5 if name == "traversals_400" else 2), a.engine)}
+        print(key, json.dumps({k: v for k, v in out["workloads"][key].items()
                                 if k not in VARIANTS}), flush=True)
     io.write_json(OUT, out)
     return out

@@ -27,6 +27,12 @@ def engines():
     return ("c", "numpy") if kernel.load() is not None else ("numpy",)
 
 
+@pytest.fixture(autouse=True)
+def numpy_loop_forks_small_batches_too(monkeypatch):
+    """The NumPy loop forks only for large batches (split.FORK_WORK); these small ones must take that path too."""
+    monkeypatch.setattr(split, "FORK_WORK", 0)
+
+
 def assert_threads_agree(net, runs, weights=None):
     """Every run gives the literal loop's Result (spikes, weights, history), on both engines and threads 1, 2, 3."""
     literal = Literal(net)
@@ -102,8 +108,9 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
     monkeypatch.setattr(CompiledNumpy, "_simulate_block", lambda self, *a: calls.append(a[2]) or real(self, *a))
     steps = runs[0]["steps"]
     batch = {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)}
-    for engine, threads, blocks in [("c", 3, [1] * 7), ("c", 1, [1, 2, 2, 2]), ("numpy", 1, [7]),
-                                    ("numpy", 3, [2, 2, 3])]:
+    for engine, threads, blocks, fork_work in [("c", 3, [1] * 7, 0), ("c", 1, [1, 2, 2, 2], 0), ("numpy", 1, [7], 0),
+                                               ("numpy", 3, [2, 2, 3], 0), ("numpy", 3, [7], 7 * steps * 2 + 1)]:
+        monkeypatch.setattr(split, "FORK_WORK", fork_work)  # the last: one neuron-step short of forking
         if engine not in engines():
             continue
         compiled = BACKEND.compile(net, engine=engine, threads=threads)

@@ -10,9 +10,10 @@ the CPU's caches from step to step where all trials' would not (blocks of
 trials take 0.7 to 0.8 of the CPU time of one: docs/performance.md). The
 NumPy loop holds the GIL between its array operations, so threads do not
 speed it up, and its cost per step hardly depends on a block's size, so
-blocks do not either: with ``threads`` > 1 it runs one block per thread, one
-in this process and each other in a forked child process that sends its
-spikes back through a pipe (one block where ``fork`` does not exist).
+blocks do not either: with ``threads`` > 1 a batch of at least ``FORK_WORK``
+neuron-steps runs one block per thread, one in this process and each other
+in a forked child process that sends its spikes back through a pipe; a
+smaller batch, or one where ``fork`` does not exist, runs as one block.
 
 The result is that of all trials in one block, bit for bit: a trial's
 operations and their order do not depend on the other trials. What does depend on them is only
@@ -34,6 +35,9 @@ import numpy as np
 #: blocks per thread (C loop): more blocks than threads, so that one slow block (trials of one busy class) does
 #: not leave the other threads idle
 BLOCKS_PER_THREAD = 4
+#: NumPy loop: the neuron-steps (trials x steps x neurons) from which a batch is split across processes; below,
+#: forking and sending spikes back cost more than they save (about a second of the loop)
+FORK_WORK = 200_000_000
 
 
 def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tuple[int, int]]:
@@ -101,12 +105,11 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
         else:
             with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
                 parts = list(pool.map(lambda span: _block(job, *span), spans))
-    elif hasattr(os, "fork"):
+    elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
         spans = blocks(trials, compiled.threads, per_thread=1)
         parts = _in_children(job, spans)
     else:
-        spans = [(0, trials)]
-        parts = [_block(job, 0, trials)]
+        spans, parts = [(0, trials)], [_block(job, 0, trials)]
     spikes = {}
     for name in parts[0]:
         blocks_of_name = []
