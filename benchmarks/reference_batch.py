@@ -66,9 +66,9 @@ WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
 
 
-def measure(name: str, repeats: int, engine: str = "auto") -> dict:
+def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) -> dict:
     load_before = list(os.getloadavg())
-    net, train_x, train_y, test_x = WORKLOADS[name]()
+    net, train_x, train_y, test_x = WORKLOADS[name](n_classes=classes) if name == "scale_77x64" else WORKLOADS[name]()
     compiled = backends.get("numpy").compile(net, threads=1, engine=engine)  # one network (77 x 64 is large)
     train_s = _train(compiled, train_x, train_y)
     stim, steps = test_stimulus(net, test_x)
@@ -113,6 +113,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--only", choices=sorted(WORKLOADS), help="one workload (the file keeps the other's entry)")
     ap.add_argument("--engine", choices=["auto", "c", "numpy"], default="auto",
                     help="the reference's engine (numpy: recorded under <workload>_numpy)")
+    ap.add_argument("--classes", type=int, default=77,
+                    help="classes of the scale workload (recorded as scale_<classes>x64; 77 is the target)")
     ap.add_argument("--repeats", type=int, default=None,
                     help="test runs per thread count, alternating (default: 5 for traversals_400, 2 for scale_77x64)")
     a = ap.parse_args(argv)
@@ -120,9 +122,10 @@ def main(argv=None) -> dict:
     command = " ".join(["python benchmarks/reference_batch.py"] + list(sys.argv[1:] if argv is None else argv))
     out = {"benchmark": "reference_batch", "machine": common.machine(), "workloads": dict(old.get("workloads", {}))}
     for name in [a.only] if a.only else list(WORKLOADS):
-        key = name + ("_numpy" if a.engine == "numpy" else "")
+        key = (name if name == "traversals_400" else f"scale_{a.classes}x64") + ("_numpy" if a.engine == "numpy" else "")
         out["workloads"][key] = {"command": command, "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                                 **measure(name, a.repeats or (5 if name == "traversals_400" else 2), a.engine)}
+                                 **measure(name, a.repeats or (5 if name == "traversals_400" else 2), a.engine,
+                                           a.classes)}
         print(key, json.dumps({k: v for k, v in out["workloads"][key].items()
                                 if k not in VARIANTS}), flush=True)
     io.write_json(OUT, out)

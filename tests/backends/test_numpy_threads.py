@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -154,3 +155,16 @@ def test_backends_json_lists_threads():
     numpy_row = next(r for r in json.loads(p.stdout) if r["name"] == "numpy")
     threads = next(s for s in numpy_row["settings"] if s["name"] == "threads")
     assert threads["type"] == "int" and threads["default"] == cores() and "thread" in threads["help"]
+
+
+def test_reference_batch_benchmark_records_both_thread_counts(tmp_path):
+    """benchmarks/reference_batch.py runs and records what it claims (no timing is asserted)."""
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, RANKORDER_BENCH_RESULTS=str(tmp_path))
+    p = subprocess.run([sys.executable, str(root / "benchmarks" / "reference_batch.py"), "--only", "traversals_400",
+                        "--repeats", "1"], capture_output=True, text=True, env=env, cwd=root, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    w = json.loads((tmp_path / "reference_batch.json").read_text())["workloads"]["traversals_400"]
+    assert w["test_trials"] == 400 and w["identical_decisions"] and w["identical_spikes"] and w["decided"] > 0
+    assert w["speedup"] == w["threads_1"]["best_wall_s"] / w["threads_2"]["best_wall_s"]
+    assert len(w["load_average_before"]) == len(w["load_average_after"]) == 3
