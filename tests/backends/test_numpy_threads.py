@@ -168,3 +168,25 @@ def test_reference_batch_benchmark_records_both_thread_counts(tmp_path):
     assert w["test_trials"] == 400 and w["identical_decisions"] and w["identical_spikes"] and w["decided"] > 0
     assert w["speedup"] == w["threads_1"]["best_wall_s"] / w["threads_2"]["best_wall_s"]
     assert len(w["load_average_before"]) == len(w["load_average_after"]) == 3
+
+
+def test_a_failing_worker_process_is_reported_and_none_is_left(monkeypatch):
+    if not hasattr(os, "fork"):
+        pytest.skip("no fork here: the NumPy loop runs one block")
+    net, runs = scenarios.stdp_pairs()
+    steps = runs[0]["steps"]
+    batch = {"pre": np.ones((4, steps, 3), dtype=bool), "teach": np.zeros((4, steps, 2), dtype=bool)}
+    compiled = BACKEND.compile(net, engine="numpy", threads=2)
+    real = CompiledNumpy._simulate_block
+
+    def fail_in_second_block(self, steps, rasters, trials, *rest):
+        if os.getpid() != parent:
+            raise ValueError("block failed")
+        return real(self, steps, rasters, trials, *rest)
+
+    parent = os.getpid()
+    monkeypatch.setattr(CompiledNumpy, "_simulate_block", fail_in_second_block)
+    with pytest.raises(RuntimeError, match="a block of trials failed in its worker process: ValueError: block failed"):
+        compiled.run(steps, batch)
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)

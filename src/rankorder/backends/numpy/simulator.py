@@ -180,7 +180,7 @@ class CompiledNumpy(Compiled):
     def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights):
         net = self.network
         if self.engine == "c":
-            return self._run_c(steps, rasters, trials, learn, biases, record_weights)
+            return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
         # per population: the ring of inputs in flight, one slot per delay into it (+1)
@@ -271,10 +271,6 @@ class CompiledNumpy(Compiled):
                     if p.plasticity is not None:
                         history[p.spec.name][k] = p.w
         return {p.name: _spike_array(recorded[i], trials) for i, p in enumerate(pops)}, history
-
-    def _run_c(self, steps, rasters, trials, learn, biases, record_weights):
-        return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights)
-
 
 def _spike_array(rec: list[tuple[int, np.ndarray, np.ndarray]], trials: int) -> np.ndarray:
     """Recorded (step, trials, neurons) -> (n, 3) (trial, step, neuron), sorted as ``np.argwhere`` of a raster."""

@@ -76,7 +76,8 @@ def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray
             os.close(write_end)
             children.append((pid, read_end))
         parts = [_block(job, *spans[0])]
-        for pid, read_end in children:
+        while children:
+            pid, read_end = children.pop(0)
             with os.fdopen(read_end, "rb") as f:
                 data = f.read()
             os.waitpid(pid, 0)
@@ -84,10 +85,10 @@ def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray
             if not ok:
                 raise RuntimeError(f"backend 'numpy': a block of trials failed in its worker process: {value}")
             parts.append(value)
-        children = []
         return parts
     finally:
         for pid, read_end in children:  # after a failure: no child is left behind
+            os.close(read_end)
             try:
                 os.kill(pid, signal.SIGKILL)
                 os.waitpid(pid, 0)
