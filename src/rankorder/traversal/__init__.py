@@ -66,11 +66,16 @@ class TraversalParams:
     w_init: float = 1.0          # initial plastic weight: room for depression above w_min
     w_max: float = 2.0
     lam: float = 1.0             # accumulator retention per contact period (1: no leak)
+    ramp: int = 1                # weight of each readout ramp spike: evidence within ramp of the best ties
+    shared_teacher: bool = False  # one teach relay per feature for all classes (False: one per class and feature)
     stdp: STDP | None = None     # default: the paper's window with [0, w_max] bounds
 
     def __post_init__(self) -> None:
-        for f, lo in (("n_features", 1), ("n_classes", 1), ("contacts", 2), ("levels", 1)):
+        for f, lo in (("n_features", 1), ("n_classes", 1), ("contacts", 2), ("levels", 1), ("ramp", 1)):
             object.__setattr__(self, f, check.integer(getattr(self, f), f"traversal network {f}", lo))
+        if not isinstance(self.shared_teacher, (bool, np.bool_)):
+            raise RankorderError(f"traversal network shared_teacher must be true or false, got {self.shared_teacher!r}")
+        object.__setattr__(self, "shared_teacher", bool(self.shared_teacher))
         for f in ("contact_period", "hold", "dt", "tau_base"):
             check.positive(getattr(self, f), f"traversal network {f}")
         if self.stdp is None:
@@ -126,12 +131,24 @@ class TraversalParams:
         return 2.0 * self.gate + 1.0
 
     @property
+    def silence(self) -> float:
+        """Training bias of the classes not taught: more per step than any step's input (a gate below g, at most
+        S_max < g of arrivals, and with a shared teacher its ``strong`` spike) can add, so they never fire."""
+        return 2.0 * self.strong if self.shared_teacher else 2.0 * self.gate
+
+    @property
+    def teachers(self) -> int:
+        """``teach`` relays: one per feature, or one per class and feature."""
+        return self.n_features * (1 if self.shared_teacher else self.n_classes)
+
+    @property
     def max_evidence(self) -> int:
         return (self.contacts - 1) * self.n_features * self.levels
 
     @property
     def readout_steps(self) -> int:
-        return self.max_evidence + 2
+        """Ramp steps until an accumulator with no evidence crosses ``max_evidence + 1/2`` (and its spike is seen)."""
+        return self.max_evidence // self.ramp + 2
 
     @property
     def settle_steps(self) -> int:
@@ -159,6 +176,23 @@ def _block(rows: int, cols: int, pairs) -> np.ndarray:
     return m
 
 
+def _populations(p: TraversalParams) -> list[LIF]:
+    n, L, K, C = p.n_features, p.levels, p.slots, p.n_classes
+    pops = [LIF("features", n, **RELAY), LIF("echo", ECHO * n, **RELAY), LIF("onset", 1, **RELAY),
+            LIF("tick", K, **RELAY), LIF("coinc", n * K, du=1.0, dv=1.0, vth=1.5),
+            LIF("hold", n * K, du=1.0, dv=p.hold_leak, vth=1.5),
+            LIF("previous", n, **RELAY), LIF("teach", p.teachers, **RELAY, bias=-SILENT), LIF("flush", 1, **RELAY)]
+    pops += [LIF(detector(c), n * L, du=1.0, dv=DETECTOR_LEAK, vth=p.gate) for c in range(C)]
+    pops.append(LIF("accumulator", C, du=1.0, dv=leak_from_lambda(p.lam, p.contact_period, p.dt),
+                    vth=p.max_evidence + 0.5))
+    return pops
+
+
+def population_sizes(p: TraversalParams) -> dict[str, int]:
+    """Neurons of every population of ``traversal_network`` with parameters ``p``, without building its projections."""
+    return {pop.name: pop.size for pop in _populations(p)}
+
+
 def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
     """Build the traversal network (see the module docstring and docs/network.md).
 
@@ -170,13 +204,7 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
     p = TraversalParams(n_features, n_classes, **kwargs)
     n, L, K, C = p.n_features, p.levels, p.slots, p.n_classes
     slot = np.arange(n * K).reshape(n, K)           # hold / coinc index of (feature i, slot d)
-    pops = [LIF("features", n, **RELAY), LIF("echo", ECHO * n, **RELAY), LIF("onset", 1, **RELAY),
-            LIF("tick", K, **RELAY), LIF("coinc", n * K, du=1.0, dv=1.0, vth=1.5),
-            LIF("hold", n * K, du=1.0, dv=p.hold_leak, vth=1.5),
-            LIF("previous", n, **RELAY), LIF("teach", C * n, **RELAY, bias=-SILENT), LIF("flush", 1, **RELAY)]
-    pops += [LIF(detector(c), n * L, du=1.0, dv=DETECTOR_LEAK, vth=p.gate) for c in range(C)]
-    pops.append(LIF("accumulator", C, du=1.0, dv=leak_from_lambda(p.lam, p.contact_period, p.dt),
-                    vth=p.max_evidence + 0.5))
+    pops = _populations(p)
     inputs = (LatencyInput("contacts", n, contact_period=p.contact_period, tau_base=p.tau_base),
               SpikeInput("readout", 1))
     eye = np.eye(n, dtype=bool)
@@ -210,15 +238,16 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
         Projection("release_end", "tick", "hold", "explicit", 1.0, delay=2, sign="inhibitory", mask=tick_to_slot),
         Projection("replay", "hold", "previous", "explicit", 1.0, delay=1, mask=slot.reshape(-1, 1) // K == np.arange(n)),
         Projection("teach_in", "echo", "teach", "explicit", 1.0, delay=1,
-                   mask=from_stage(2, np.kron(np.ones((1, C), dtype=bool), eye))),
+                   mask=from_stage(2, np.kron(np.ones((1, p.teachers // n), dtype=bool), eye))),
         Projection("flush_in", "tick", "flush", "explicit", 1.0, delay=5, mask=_block(K, 1, [(K - 1, 0)])),
         Projection("unflush", "flush", "accumulator", "all_to_all", float(n * L), delay=2, sign="inhibitory"),
     ]
     for c in range(C):
         to_acc = np.zeros((n * L, C), dtype=bool)
         to_acc[:, c] = True
-        teach_mask = np.zeros((C * n, n * L), dtype=bool)
-        teach_mask[c * n:(c + 1) * n] = gate_mask
+        teach_mask = np.zeros((p.teachers, n * L), dtype=bool)   # shared: relay j teaches (j, *) of every class
+        first = 0 if p.shared_teacher else c * n
+        teach_mask[first:first + n] = gate_mask
         projs += [
             Projection(plastic(c), "previous", detector(c), "all_to_all", p.w_init, delay=1, plasticity=p.stdp),
             Projection(f"gate_{c}", "echo", detector(c), "explicit", from_stage(3, gate_w), delay=1,
@@ -229,13 +258,16 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
             Projection(f"flush_{c}", "flush", detector(c), "all_to_all", p.strong, delay=1),
             Projection(f"evidence_{c}", detector(c), "accumulator", "explicit", 1.0, delay=1, mask=to_acc),
         ]
-    projs.append(Projection("ramp", "readout", "accumulator", "all_to_all", 1.0, delay=1))
-    meta = {"builder": "traversal_network", **{k: repr(getattr(p, k)) for k in FLOAT_KEYS + INT_KEYS}}
+    projs.append(Projection("ramp", "readout", "accumulator", "all_to_all", float(p.ramp), delay=1))
+    meta = {"builder": "traversal_network", **{k: repr(getattr(p, k)) for k in FLOAT_KEYS + INT_KEYS + BOOL_KEYS}}
     return Network(tuple(pops), inputs, tuple(projs), Readout("accumulator", p.lam, p.contact_period),
                    dt=p.dt, name="traversal", metadata=tuple(meta.items()))
 
 
-INT_KEYS = ("n_features", "n_classes", "contacts", "levels")
+INT_KEYS = ("n_features", "n_classes", "contacts", "levels", "ramp")
+BOOL_KEYS = ("shared_teacher",)
+#: what a network file written before a key existed was built with
+EARLIER = {"ramp": 1, "shared_teacher": False}
 FLOAT_KEYS = ("contact_period", "hold", "tau_base", "w_init", "w_max", "lam")
 
 
@@ -244,8 +276,12 @@ def params_of(net: Network) -> TraversalParams:
     meta = dict(net.metadata)
     if meta.get("builder") != "traversal_network":
         raise RankorderError(f"network {net.name!r} was not built by traversal_network")
-    kw = {k: int(meta[k]) for k in INT_KEYS}
+    missing = [k for k in INT_KEYS if k not in meta and k not in EARLIER]
+    if missing:
+        raise RankorderError(f"network {net.name!r}: its traversal_network metadata lacks {missing[0]!r}")
+    kw = {k: int(meta[k]) if k in meta else EARLIER[k] for k in INT_KEYS}
     kw.update({k: float(meta[k]) for k in FLOAT_KEYS if k in meta})
+    kw.update({k: meta[k] == "True" if k in meta else EARLIER[k] for k in BOOL_KEYS})
     stdp = net.projection(plastic(0)).plasticity
     return TraversalParams(dt=net.dt, stdp=stdp, **kw)
 
@@ -333,11 +369,11 @@ def test_stimulus(net: Network, features: np.ndarray, onsets=None) -> tuple[dict
 
 def teacher_bias(net: Network, cls: int) -> dict[str, np.ndarray]:
     """Biases for training class ``cls``: its ``teach`` relays on (its detectors fire at every gate), the other
-    classes' detectors silenced, ``flush`` off."""
+    classes' detectors silenced (``TraversalParams.silence``), ``flush`` off."""
     p = params_of(net)
     size = p.n_features * p.levels
-    teach = np.full(p.n_classes * p.n_features, -SILENT)
-    teach[cls * p.n_features:(cls + 1) * p.n_features] = 0.0
-    # -2 g per step outweighs any step's arrivals (at most S_max < g) and a gate (g_l < g): never fires
-    out = {detector(c): np.full(size, 0.0 if c == cls else -2.0 * p.gate) for c in range(p.n_classes)}
+    teach = np.full(p.teachers, -SILENT)
+    first = 0 if p.shared_teacher else cls * p.n_features
+    teach[first:first + p.n_features] = 0.0
+    out = {detector(c): np.full(size, 0.0 if c == cls else -p.silence) for c in range(p.n_classes)}
     return {**out, "teach": teach, "flush": np.full(1, -SILENT)}
