@@ -132,9 +132,11 @@ class TraversalParams:
 
     @property
     def silence(self) -> float:
-        """Training bias of the classes not taught: more per step than any step's input (a gate below g, at most
-        S_max < g of arrivals, and with a shared teacher its ``strong`` spike) can add, so they never fire."""
-        return 2.0 * self.strong if self.shared_teacher else 2.0 * self.gate
+        """Training bias of the classes not taught (docs/network.md, "Training, confined to one class"): 2 g per
+        step outweighs a gate and the arrivals (< 2 g together); a shared teacher's spike (2 g + 1) comes at most
+        once per packet, at least 2 K - 1 steps apart, which take 2 g (2 K - 1) away. Loihi 2's bias range at
+        the network's fixed-point scale holds 2 g (not 2 (2 g + 1))."""
+        return 2.0 * self.gate
 
     @property
     def teachers(self) -> int:
