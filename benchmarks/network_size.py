@@ -104,7 +104,7 @@ def mid_data(seed: int):
 
 def measure(levels: int, ramp: int, shared: bool, data) -> dict:
     from rankorder import backends
-    from rankorder.experiments.network import train_and_test
+    from rankorder.experiments.network import class_weights, train_and_test
     from rankorder.reports.counts import count_result
     from rankorder.traversal import traversal_network
 
@@ -113,14 +113,18 @@ def measure(levels: int, ramp: int, shared: bool, data) -> dict:
                             ramp=ramp, shared_teacher=shared)
     training: list = []
     t = time.perf_counter()
-    result = train_and_test(backends.get("numpy").compile(net), train_x, train_y, test_x, training)
+    compiled = backends.get("numpy").compile(net)
+    result = train_and_test(compiled, train_x, train_y, test_x, training)
     wall = time.perf_counter() - t
     pred = result.decisions()
     totals = count_result(result)["totals"]
     train_events = sum(count_result(r, learning=True)["totals"]["synaptic_events"]["total"] for r in training)
     return {"agreement": float(np.mean(pred == algo_pred)), "accuracy": float(np.mean(pred == test_y)),
             "pred": pred, **{k: totals[k]["per_inference"] for k in ENERGY},
-            "training_synaptic_events_per_traversal": train_events / len(train_y), "wall_s": wall}
+            "training_synaptic_events_per_traversal": train_events / len(train_y), "wall_s": wall,
+            # where the learned weights lie in [w_min, w_max]: the levels must resolve their differences
+            "weight_quantiles_0_10_50_90_100": np.quantile(class_weights(net, compiled.weights),
+                                                           [0, 0.1, 0.5, 0.9, 1]).tolist()}
 
 
 ENERGY = ("spikes", "lif_spikes", "synaptic_events", "neuron_updates")

@@ -43,7 +43,7 @@ def counts(n_features: int, n_classes: int) -> dict:
     levels, K = p.levels, p.slots
     return {"plastic_synapses_predicted": n_classes * n_features * n_features * levels, "levels": levels,
             # features, echo (3 stages), onset, tick, coinc, hold, previous, flush; teach; detect_c; accumulator
-            "neurons_predicted": n_features * (2 * K + 5) + K + 2 + n_classes * n_features
+            "neurons_predicted": n_features * (2 * K + 5) + K + 2 + p.teachers
             + n_classes * n_features * levels + n_classes,
             # the 10 shared populations and one detect_c per class; 2 K + 14 shared projections (K start_d,
             # K - 1 onset_block_s) and order/gate/cancel/teacher/flush/evidence per class

@@ -26,9 +26,10 @@ packet's onset releases it. In short (K = rank slots of a packet):
   contact makes the accumulator with most detector spikes fire first
   (decision rule ``first_spike``, ties to the lowest class).
 
-Training a class (``teacher_bias``): ``teach`` relays of that class make its
-detectors fire at every gate, the other classes' detectors are silenced,
-``flush`` is off, STDP on.
+Training a class (``teacher_bias``): the ``teach`` relays (one per feature,
+shared by all classes; ``shared_teacher=False``: one per class and feature)
+make its detectors fire at every gate, the other classes' detectors are
+silenced, ``flush`` is off, STDP on.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ class TraversalParams:
     w_max: float = 2.0
     lam: float = 1.0             # accumulator retention per contact period (1: no leak)
     ramp: int = 1                # weight of each readout ramp spike: evidence within ramp of the best ties
-    shared_teacher: bool = False  # one teach relay per feature for all classes (False: one per class and feature)
+    shared_teacher: bool = True  # one teach relay per feature for all classes (False: one per class and feature)
     plasticity: STDP | None = None  # default: the paper's window with [0, w_max] bounds
 
     def __post_init__(self) -> None:
