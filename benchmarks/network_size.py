@@ -27,7 +27,7 @@ features:
 
 Writes benchmarks/results/network_size.json.
 
-    python benchmarks/network_size.py --seeds 5
+    python benchmarks/network_size.py --seeds 5 --mid-seeds 3
 """
 
 from __future__ import annotations
@@ -155,9 +155,17 @@ def sweep(cands, seeds, data_of, label: str) -> list[dict]:
 
 
 def parse(text: str | None, default):
+    """``--candidates L:r:shared|per_class,...``."""
     if text is None:
         return default
-    return tuple((int(c.split(":")[0]), int(c.split(":")[1]), c.split(":")[2] == "shared") for c in text.split(","))
+    out = []
+    for c in text.split(","):
+        parts = c.split(":")
+        if len(parts) != 3 or not (parts[0].isdigit() and parts[1].isdigit()) or parts[2] not in ("shared", "per_class"):
+            print(f"network_size.py: error: --candidates: {c!r} is not levels:ramp:shared|per_class", file=sys.stderr)
+            raise SystemExit(2)
+        out.append((int(parts[0]), int(parts[1]), parts[2] == "shared"))
+    return tuple(out)
 
 
 def build_child(n_features: int, n_classes: int, shared: bool) -> None:
