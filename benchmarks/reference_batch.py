@@ -73,31 +73,32 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
     train_s = _train(compiled, train_x, train_y)
     stim, steps = test_stimulus(net, test_x)
     runs = {v: [] for v in VARIANTS}
-    spikes = {}
+    want = None  # the first run's spikes and decisions; every other run is compared with them, then dropped
+    same_spikes = same_decisions = True
     for _ in range(repeats):
         for v, (threads, per_thread) in VARIANTS.items():
             compiled.threads, split.BLOCKS_PER_THREAD = threads, per_thread or BLOCKS
             w0, c0 = time.perf_counter(), time.process_time()
             r = compiled.run(steps, stim)
             runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0})
-            spikes[v], decisions = r.spikes, r.decisions()
-            spikes[v + "_decisions"] = decisions
+            got = (r.spikes, r.decisions())
             del r
+            if want is None:
+                want = got
+            same_spikes &= got[0].keys() == want[0].keys() and all(np.array_equal(want[0][k], got[0][k])
+                                                                   for k in want[0])
+            same_decisions &= bool(np.array_equal(want[1], got[1]))
+            del got
     split.BLOCKS_PER_THREAD = BLOCKS
     best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
-    one, two = spikes["threads_1"], spikes["threads_2"]
     return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
             "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
             "blocks_per_thread": BLOCKS, "train_s": train_s, "repeats": repeats,
             **{v: {"best_wall_s": best[v], "runs": runs[v]} for v in VARIANTS},
             "speedup": best["threads_1"] / best["threads_2"],
             "speedup_over_one_block": best["one_block"] / best["threads_2"],
-            "identical_decisions": all(np.array_equal(spikes["threads_1_decisions"], spikes[v + "_decisions"])
-                                       for v in VARIANTS),
-            "identical_spikes": all(one.keys() == spikes[v].keys()
-                                    and all(np.array_equal(one[k], spikes[v][k]) for k in one) for v in VARIANTS),
-            "decided": int(np.sum(spikes["threads_1_decisions"] >= 0)),
-            "spikes": int(sum(len(s) for s in one.values())),
+            "identical_decisions": same_decisions, "identical_spikes": same_spikes,
+            "decided": int(np.sum(want[1] >= 0)), "spikes": int(sum(len(s) for s in want[0].values())),
             "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
 
 

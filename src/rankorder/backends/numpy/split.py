@@ -6,8 +6,8 @@ block of trials is a run of its own: the same step loop on the same weights,
 with its own state. The C loop runs ``BLOCKS_PER_THREAD`` blocks per thread,
 called from a pool of threads (the kernel is reentrant and ctypes releases
 the GIL for the call); on one thread too, since a block's state stays in
-the CPU's caches from step to step where all trials' would not (blocks of
-trials take 0.7 to 0.8 of the CPU time of one: docs/performance.md). The
+the CPU's caches from step to step where all trials' would not (``one_block``
+against ``threads_1`` in benchmarks/results/reference_batch.json). The
 NumPy loop holds the GIL between its array operations, so threads do not
 speed it up, and its cost per step hardly depends on a block's size, so
 blocks do not either: with ``threads`` > 1 a batch of at least ``FORK_WORK``
