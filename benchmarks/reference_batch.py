@@ -1,52 +1,137 @@
-"""Batched test trials on the reference: 400 test traversals of the trained traversal network.
+"""Batched test trials on the reference, on one thread and on two (the numpy backend's setting ``threads``).
 
-Writes benchmarks/results/reference_batch.json. Run: .venv/bin/python benchmarks/reference_batch.py
+Two workloads, each trained once (learning runs have one trial and run on one thread), then the same test
+batch, on the same compiled network and weights, run with ``threads=1`` and ``threads=2``, and once more as one
+block on one thread (``one_block``: how a batch ran before it was split), alternately ``--repeats`` times:
+
+- ``traversals_400``: the traversal network (3 features, 2 objects), 400 test traversals;
+- ``scale_77x64``: the traversal network at 77 classes x 64 features, 2 training and 2 test traversals per
+  class, drawn as benchmarks/scale.py draws them (154 test trials).
+
+Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best ``threads=1`` wall over best
+``threads=2`` wall), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
+in all three, and the load average before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
+
+    .venv/bin/python benchmarks/reference_batch.py                  # both workloads
+    .venv/bin/python benchmarks/reference_batch.py --only traversals_400 [--engine numpy]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import platform
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from rankorder import backends, io
-from rankorder.experiments.common import add_noise
-from rankorder.experiments.network import train_and_test
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS
-from rankorder.traversal import traversal_network
-from rankorder.traversal import test_stimulus
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
 
-OUT = Path(__file__).parent / "results" / "reference_batch.json"
+from rankorder import backends, io  # noqa: E402
+from rankorder.backends.numpy import split  # noqa: E402
+from rankorder.experiments.common import add_noise  # noqa: E402
+from rankorder.experiments.network import train_and_test  # noqa: E402
+from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
+from rankorder.traversal import test_stimulus, traversal_network  # noqa: E402
+
+OUT = common.RESULTS / "reference_batch.json"
+BLOCKS = split.BLOCKS_PER_THREAD
 
 
-def main(trials_per_object: int = 200, train: int = 50) -> dict:
+def traversals_400(trials_per_object: int = 200, train: int = 50):
+    """(network, training set, test traversals): the traversal experiment's two objects."""
     rng = np.random.default_rng(0)
     data = lambda n: np.concatenate([add_noise(np.broadcast_to(o.features(), (n, 3, 3)), 0.05, "feature", rng)
                                      for o in TRAVERSAL_OBJECTS])
-    train_x, train_y = data(train), np.repeat([0, 1], train)
-    test_x = data(trials_per_object)
-    net = traversal_network(3, 2)
-    compiled = backends.get("numpy").compile(net)
-    t0 = time.perf_counter()
-    train_and_test(compiled, train_x, train_y, test_x[:2])
-    t_train = time.perf_counter() - t0
+    return traversal_network(3, 2), data(train), np.repeat([0, 1], train), data(trials_per_object)
+
+
+def scale_77x64(n_features: int = 64, n_classes: int = 77, train: int = 2, test: int = 2, seed: int = 0,
+                sigma: float = 0.05):
+    """(network, training set, test traversals) as benchmarks/scale.py's child draws them."""
+    rng = np.random.default_rng(seed)
+    base = rng.random((n_classes, 3, n_features))
+    train_x = add_noise(np.repeat(base, train, axis=0), sigma, "feature", rng)
+    test_x = add_noise(np.repeat(base, test, axis=0), sigma, "feature", rng)
+    return traversal_network(n_features, n_classes), train_x, np.repeat(np.arange(n_classes), train), test_x
+
+
+WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
+
+
+#: what is timed: (threads, blocks per thread); "one_block" is a one-thread run as before runs were split
+VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
+
+
+def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) -> dict:
+    load_before = list(os.getloadavg())
+    net, train_x, train_y, test_x = WORKLOADS[name](n_classes=classes) if name == "scale_77x64" else WORKLOADS[name]()
+    compiled = backends.get("numpy").compile(net, threads=1, engine=engine)  # one network (77 x 64 is large)
+    train_s = _train(compiled, train_x, train_y)
     stim, steps = test_stimulus(net, test_x)
+    runs = {v: [] for v in VARIANTS}
+    want = None  # the first run's spikes and decisions; every other run is compared with them, then dropped
+    same_spikes = same_decisions = True
+    for _ in range(repeats):
+        for v, (threads, per_thread) in VARIANTS.items():
+            compiled.threads, split.BLOCKS_PER_THREAD = threads, per_thread or BLOCKS
+            w0, c0 = time.perf_counter(), time.process_time()
+            r = compiled.run(steps, stim)
+            runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0})
+            got = (r.spikes, r.decisions())
+            del r
+            if want is None:
+                want = got
+            same_spikes &= got[0].keys() == want[0].keys() and all(np.array_equal(want[0][k], got[0][k])
+                                                                   for k in want[0])
+            same_decisions &= bool(np.array_equal(want[1], got[1]))
+            del got
+    split.BLOCKS_PER_THREAD = BLOCKS
+    best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
+    return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
+            "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
+            "blocks_per_thread": BLOCKS, "train_s": train_s, "repeats": repeats,
+            **{v: {"best_wall_s": best[v], "runs": runs[v]} for v in VARIANTS},
+            "speedup": best["threads_1"] / best["threads_2"],
+            "speedup_over_one_block": best["one_block"] / best["threads_2"],
+            "identical_decisions": same_decisions, "identical_spikes": same_spikes,
+            "decided": int(np.sum(want[1] >= 0)), "spikes": int(sum(len(s) for s in want[0].values())),
+            "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
+
+
+def _train(compiled, train_x, train_y) -> float:
+    """train_and_test's learning runs (one per class, one trial each) and a one-trial test; seconds."""
     t0 = time.perf_counter()
-    res = compiled.run(steps, stim)
-    t_test = time.perf_counter() - t0
-    out = {"benchmark": "reference_batch", "test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
-           "test_run_s": t_test, "train_s_incl_2_trials": t_train,
-           "trial_steps_per_s": test_x.shape[0] * steps / t_test,
-           "decided": int(np.sum(res.decisions() >= 0)),
-           "machine": {"python": sys.version.split()[0], "platform": platform.platform(),
-                       "processor": platform.processor(), "numpy": np.__version__}}
+    train_and_test(compiled, train_x, train_y, train_x[:1])
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=sorted(WORKLOADS), help="one workload (the file keeps the other's entry)")
+    ap.add_argument("--engine", choices=["auto", "c", "numpy"], default="auto",
+                    help="the reference's engine (numpy: recorded under <workload>_numpy)")
+    ap.add_argument("--classes", type=int, default=77,
+                    help="classes of the scale workload (recorded as scale_<classes>x64; 77 is the target)")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="test runs per thread count, alternating (default: 5 for traversals_400, 2 for scale_77x64)")
+    a = ap.parse_args(argv)
+    old = json.loads(OUT.read_text()) if (a.only or a.engine == "numpy") and OUT.exists() else {}
+    command = " ".join(["python benchmarks/reference_batch.py"] + list(sys.argv[1:] if argv is None else argv))
+    out = {"benchmark": "reference_batch", "machine": common.machine(), "workloads": dict(old.get("workloads", {}))}
+    for name in [a.only] if a.only else list(WORKLOADS):
+        key = (name if name == "traversals_400" else f"scale_{a.classes}x64") + ("_numpy" if a.engine == "numpy" else "")
+        out["workloads"][key] = {"command": command, "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                                 **measure(name, a.repeats or (5 if name == "traversals_400" else 2), a.engine,
+                                           a.classes)}
+        print(key, json.dumps({k: v for k, v in out["workloads"][key].items()
+                                if k not in VARIANTS}), flush=True)
     io.write_json(OUT, out)
     return out
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=2))
+    main()

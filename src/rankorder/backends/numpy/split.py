@@ -1,0 +1,131 @@
+"""A batched run's trials split into blocks that run at the same time (the compile setting ``threads``).
+
+Trials of one run are independent copies of the network sharing its weights
+(docs/semantics.md), and a run with several trials never learns, so each
+block of trials is a run of its own: the same step loop on the same weights,
+with its own state. The C loop runs ``BLOCKS_PER_THREAD`` blocks per thread,
+called from a pool of threads (the kernel is reentrant and ctypes releases
+the GIL for the call); on one thread too, since a block's state stays in
+the CPU's caches from step to step where all trials' would not (``one_block``
+against ``threads_1`` in benchmarks/results/reference_batch.json). The
+NumPy loop holds the GIL between its array operations, so threads do not
+speed it up, and its cost per step hardly depends on a block's size, so
+blocks do not either: with ``threads`` > 1 a batch of at least ``FORK_WORK``
+neuron-steps runs one block per thread, one in this process and each other
+in a forked child process that sends its spikes back through a pipe; a
+smaller batch, or one where ``fork`` does not exist, runs as one block.
+
+The result is that of all trials in one block, bit for bit: a trial's
+operations and their order do not depend on the other trials. What does depend on them is only
+which work is skipped (a population at a fixed point, a projection with no
+spike), now decided per block, and a skip never changes a value. The
+blocks' spikes, ``(trial, step, neuron)`` sorted, are concatenated in block
+order with their trials offset, which is that same order over all trials.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+#: blocks per thread (C loop): more blocks than threads, so that one slow block (trials of one busy class) does
+#: not leave the other threads idle
+BLOCKS_PER_THREAD = 4
+#: NumPy loop: the neuron-steps (trials x steps x neurons) from which a batch is split across processes; below,
+#: forking and sending spikes back cost more than they save (about a second of the loop)
+FORK_WORK = 200_000_000
+
+
+def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tuple[int, int]]:
+    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most ``per_thread`` (default
+    BLOCKS_PER_THREAD) per thread."""
+    n = min(trials, threads * (per_thread or BLOCKS_PER_THREAD))
+    edges = [trials * i // n for i in range(n + 1)]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def _block(job, lo: int, hi: int) -> dict[str, np.ndarray]:
+    compiled, steps, rasters, learn, biases = job
+    spikes, _ = compiled._simulate_block(steps, {k: r[lo:hi] for k, r in rasters.items()}, hi - lo, learn,
+                                         {k: b[lo:hi] for k, b in biases.items()}, False)
+    return spikes
+
+
+def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray]]:
+    """The first span here, each other one in a forked child that pickles its spikes into a pipe."""
+    children = []
+    try:
+        for span in spans[1:]:
+            read_end, write_end = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: compute, send, and leave without running any of the parent's exit code
+                os.close(read_end)
+                try:
+                    data = pickle.dumps((True, _block(job, *span)), protocol=pickle.HIGHEST_PROTOCOL)
+                except BaseException as e:  # noqa: BLE001 - any failure is the parent's to raise
+                    data = pickle.dumps((False, f"{type(e).__name__}: {e}"))
+                try:
+                    with os.fdopen(write_end, "wb") as f:
+                        f.write(data)
+                finally:
+                    os._exit(0)
+            os.close(write_end)
+            children.append((pid, read_end))
+        parts = [_block(job, *spans[0])]
+        while children:
+            pid, read_end = children.pop(0)
+            with os.fdopen(read_end, "rb") as f:
+                data = f.read()
+            os.waitpid(pid, 0)
+            ok, value = pickle.loads(data) if data else (False, "the worker process died")
+            if not ok:
+                raise RuntimeError(f"backend 'numpy': a block of trials failed in its worker process: {value}")
+            parts.append(value)
+        return parts
+    finally:
+        for pid, read_end in children:  # after a failure: no child is left behind
+            os.close(read_end)
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except OSError:
+                pass
+
+
+def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
+    """``compiled._simulate`` of a run with several trials and no learning, on ``compiled.threads`` threads."""
+    job = (compiled, steps, rasters, learn, biases)
+    if compiled.engine == "c":
+        spans = blocks(trials, compiled.threads)
+        if compiled.threads == 1:
+            parts = [_block(job, *span) for span in spans]
+        else:
+            with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
+                parts = list(pool.map(lambda span: _block(job, *span), spans))
+    elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
+        spans = blocks(trials, compiled.threads, per_thread=1)
+        parts = _in_children(job, spans)
+    else:
+        spans, parts = [(0, trials)], [_block(job, 0, trials)]
+    spikes = {}
+    for name in parts[0]:
+        blocks_of_name = []
+        for (lo, _), part in zip(spans, parts):
+            s = part[name]
+            if lo:
+                s = s.copy()
+                s[:, 0] += lo
+            blocks_of_name.append(s)
+        spikes[name] = np.concatenate(blocks_of_name)
+    history = None
+    if record_weights:  # no learning: every step's weights are the weights before the run
+        history = {}
+        for name, w in compiled.weights.items():
+            h = np.empty((steps,) + w.shape)
+            h[:] = w
+            history[name] = h
+    return spikes, history
