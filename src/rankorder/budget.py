@@ -1,6 +1,6 @@
 """A resource budget: estimate the memory a network, a run or an experiment needs before building it.
 
-Estimates come from sizes alone (neurons, dense projection entries, steps,
+Estimates come from sizes alone (neurons, synapses, steps,
 trials, seeds, objects), never from allocating. :func:`check` refuses, with
 one line naming what, the estimate and the available memory, anything that
 would not fit; ``rankorder --max-memory SIZE`` (or ``RANKORDER_MAX_MEMORY``)
@@ -15,9 +15,10 @@ import re
 
 from rankorder.errors import RankorderError
 
-#: bytes per entry of a dense (pre, post) projection while it is built: the float64 weights, the bool mask,
-#: and the float64 temporaries of validation (broadcast copy, masked product), measured on numpy 1.26
-DENSE_ENTRY_BYTES = 8 + 1 + 8 + 8
+#: bytes per synapse while a projection is built (rankorder.model stores synapses, never a dense matrix it
+#: was not given): the float64 weight, the int64 pre and post indices of a listed synapse, and the
+#: temporaries of validation and sorting; see SYNAPSE_BYTES_MEASURED
+SYNAPSE_BYTES = 64
 #: bytes per neuron of a LIF population (bias, u, v, spike flags, refractory counter) in a simulator
 NEURON_BYTES = 64
 
@@ -117,9 +118,10 @@ def simulated_bytes(traversals: int) -> int:
     return traversals * SIMULATED_TRAVERSAL_BYTES
 
 
-def network_bytes(neurons: int, dense_entries: int) -> int:
-    """Memory to build a network of ``neurons`` LIF neurons whose projections hold ``dense_entries``."""
-    return neurons * NEURON_BYTES + dense_entries * DENSE_ENTRY_BYTES
+def network_bytes(neurons: int, synapses: int) -> int:
+    """Memory to build a network of ``neurons`` LIF neurons whose projections hold ``synapses`` synapses
+    (an all-to-all projection holds pre x post, a one-to-one one n, an explicit one those it lists)."""
+    return neurons * NEURON_BYTES + synapses * SYNAPSE_BYTES
 
 
 def prediction_bytes(objects: int, train: int, test: int, contacts: int, features: int) -> int:

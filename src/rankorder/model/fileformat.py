@@ -1,8 +1,11 @@
 """The network file: JSON with a schema version, read without executing anything.
 
 Floats are written with Python's ``repr``, which round-trips exactly, so
-``load(save(net)) == net``. A weight matrix whose existing synapses share one
-value is written as that scalar; an explicit mask as a list of ``[pre, post]``.
+``load(save(net)) == net``. Weights that share one value are written as that
+number. Schema 2 writes what a projection stores: ``all_to_all`` a (pre,
+post) matrix, ``one_to_one`` one weight per neuron, ``explicit`` its
+``synapses`` as ``[pre, post]`` pairs (sorted) and one weight per synapse.
+Schema 1 (dense (pre, post) weights for every connector) is still read.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from rankorder.model.network import Network, Readout
 from rankorder.model.populations import LIF, LatencyInput, SpikeInput
 from rankorder.model.projections import STDP, Projection
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 FORMAT = "rankorder-network"
 
 
@@ -47,13 +50,15 @@ def to_dict(net: Network) -> dict[str, Any]:
                            "spike_times": [list(r) for r in i.spike_times]})
     projs = []
     for pr in net.projections:
-        w = pr.weights[pr.mask]
+        w = pr.synapse_weights
         u = _uniform(w)
+        if u is None:
+            u = pr.weights.tolist() if pr.connector == "all_to_all" else w.tolist()  # all_to_all: a view
         d: dict[str, Any] = {"name": pr.name, "pre": pr.pre, "post": pr.post, "connector": pr.connector,
-                             "shape": list(pr.shape), "delay": pr.delay, "sign": pr.sign,
-                             "weights": u if u is not None else pr.weights.tolist()}
+                             "shape": list(pr.shape), "delay": pr.delay, "sign": pr.sign, "weights": u}
         if pr.connector == "explicit":
-            d["synapses"] = np.argwhere(pr.mask).tolist()
+            pre_i, post_i, _ = pr.synapses()
+            d["synapses"] = np.stack([pre_i, post_i], axis=1).tolist()
         if pr.plasticity is not None:
             s = pr.plasticity
             d["plasticity"] = {"rule": "stdp", "A_plus": s.A_plus, "A_minus": s.A_minus, "tau_plus": s.tau_plus,
@@ -102,7 +107,7 @@ def _input(i: Any, w: str):
     raise RankorderError(f"{w}.kind must be 'latency' or 'spikes', got {kind!r}")
 
 
-def _projection(p: Any, w: str, sizes: dict[str, int]) -> Projection:
+def _projection(p: Any, w: str, sizes: dict[str, int], version: int) -> Projection:
     S.fields(p, "projection", w)
     pre, post, connector = S.text(p, "pre", w), S.text(p, "post", w), S.text(p, "connector", w)
     shape = p["shape"]
@@ -116,16 +121,22 @@ def _projection(p: Any, w: str, sizes: dict[str, int]) -> Projection:
     if shape != (sizes[pre], sizes[post]):
         raise RankorderError(f"{w}.shape is {list(shape)}, but {pre!r} -> {post!r} has sizes "
                              f"[{sizes[pre]}, {sizes[post]}]")
-    mask = None
+    synapses = mask = None
     if connector == "explicit":
         if "synapses" not in p:
             raise RankorderError(f"{w}: missing field 'synapses' (an explicit connector lists its synapses)")
         syn = S.index_pairs(p["synapses"], f"{w}.synapses", shape)
-        mask = np.zeros(shape, dtype=bool)
-        mask[syn[:, 0], syn[:, 1]] = True
+        synapses = (syn[:, 0], syn[:, 1])
     elif "synapses" in p:
         raise RankorderError(f"{w}.synapses is only for connector 'explicit', got connector {connector!r}")
-    weights = S.scalar_or_values(p, "weights", w, shape, 0.0, S.MAGNITUDE)
+    if version == 1:  # dense (pre, post) weights for every connector
+        weights = S.scalar_or_values(p, "weights", w, shape, 0.0, S.MAGNITUDE)
+        if synapses is not None:
+            mask, synapses = np.zeros(shape, dtype=bool), None
+            mask[syn[:, 0], syn[:, 1]] = True
+    else:  # what the projection stores: see to_dict
+        per = {"one_to_one": (shape[0],), "explicit": (len(syn),) if synapses is not None else ()}
+        weights = S.scalar_or_values(p, "weights", w, per.get(connector, shape), 0.0, S.MAGNITUDE)
     plasticity = None
     if "plasticity" in p:
         s, ws = S.fields(p["plasticity"], "plasticity", f"{w}.plasticity"), f"{w}.plasticity"
@@ -135,24 +146,29 @@ def _projection(p: Any, w: str, sizes: dict[str, int]) -> Projection:
         tau = [S.number(s, f, ws, 0.0, S.LONGEST, lo_open=True) for f in ("tau_plus", "tau_minus")]
         bounds = [S.number(s, f, ws, 0.0, S.MAGNITUDE) for f in ("w_min", "w_max")]
         plasticity = STDP(*amp, *tau, *bounds)
-    return Projection(S.text(p, "name", w), pre, post, connector,
-                      np.broadcast_to(np.asarray(weights, dtype=float), shape),
+    return Projection(S.text(p, "name", w), pre, post, connector, weights,
                       S.integer(p, "delay", w, 1, S.MAX_STEPS, default=1),
-                      S.text(p, "sign", w, default="excitatory"), plasticity, mask)
+                      S.text(p, "sign", w, default="excitatory"), plasticity, mask, shape, synapses=synapses)
 
 
 def _estimate(d: dict, where: str) -> None:
-    """Refuse, before allocating, a network whose dense projections would not fit (rankorder.budget)."""
+    """Refuse, before allocating, a network whose neurons and synapses would not fit (rankorder.budget)."""
     from rankorder import budget
 
     neurons = sum(p.get("size", 0) for p in d["populations"] if isinstance(p, dict) and isinstance(p.get("size"), int))
-    entries = 0
+    synapses = 0
     for p in d.get("projections", []):
         shape = p.get("shape") if isinstance(p, dict) else None
-        if isinstance(shape, list) and len(shape) == 2 and all(isinstance(s, int) and s > 0 for s in shape):
-            entries += shape[0] * shape[1]
-    budget.check(f"{where} ({neurons:,} neurons, {entries:,} dense synapse entries)",
-                 budget.network_bytes(neurons, entries))
+        if not (isinstance(shape, list) and len(shape) == 2 and all(isinstance(s, int) and s > 0 for s in shape)):
+            continue
+        listed = p.get("synapses")
+        if p.get("connector") == "explicit" and isinstance(listed, list):
+            synapses += len(listed)
+        elif p.get("connector") == "one_to_one":
+            synapses += min(shape)
+        else:  # all_to_all (a dense weight list in the file is bounded by the file's own size)
+            synapses += shape[0] * shape[1]
+    budget.check(f"{where} ({neurons:,} neurons, {synapses:,} synapses)", budget.network_bytes(neurons, synapses))
 
 
 def from_dict(d: dict[str, Any]) -> Network:
@@ -176,7 +192,7 @@ def from_dict(d: dict[str, Any]) -> Network:
     pops = [_population(p, f"populations[{k}]") for k, p in enumerate(d["populations"])]
     inputs = [_input(i, f"inputs[{k}]") for k, i in enumerate(d.get("inputs", []))]
     sizes = {p.name: p.size for p in pops} | {i.name: i.size for i in inputs}
-    projs = [_projection(p, f"projections[{k}]", sizes) for k, p in enumerate(d.get("projections", []))]
+    projs = [_projection(p, f"projections[{k}]", sizes, version) for k, p in enumerate(d.get("projections", []))]
     readout = None
     if "readout" in d:
         r = S.fields(d["readout"], "readout", "readout")

@@ -89,7 +89,7 @@ class Network:
                                      f"known: {sorted(lif)}")
             shape = (sizes[pr.pre], sizes[pr.post])
             if pr.shape is None:
-                pr = dataclasses.replace(pr, weights=np.full(shape, float(pr.weights)), shape=shape)
+                pr = pr.placed(shape)
             elif pr.shape != shape:
                 raise RankorderError(f"projection {pr.name!r}: weights have shape {pr.shape}, but {pr.pre!r} -> "
                                      f"{pr.post!r} needs {shape}")
@@ -140,12 +140,12 @@ class Network:
         return int(round(t / self.dt))
 
     def with_weights(self, weights: dict[str, np.ndarray]) -> "Network":
-        """A copy whose named projections carry the given (e.g. trained) weights."""
+        """A copy whose named projections carry the given (e.g. trained) weights: each a dense (pre, post)
+        matrix, one weight per synapse, or a number (:meth:`Projection.with_weights`)."""
         unknown = set(weights) - {p.name for p in self.projections}
         if unknown:
             raise RankorderError(f"with_weights: unknown projections {sorted(unknown)}")
-        projs = tuple(dataclasses.replace(p, weights=np.asarray(weights[p.name], float)) if p.name in weights else p
-                      for p in self.projections)
+        projs = tuple(p.with_weights(weights[p.name]) if p.name in weights else p for p in self.projections)
         return dataclasses.replace(self, projections=projs)
 
     def __eq__(self, other: object) -> bool:

@@ -1,15 +1,23 @@
-"""Projections between populations, and the STDP rule that can make one plastic."""
+"""Projections between populations, and the STDP rule that can make one plastic.
+
+A projection stores its synapses, not a (pre, post) matrix: one weight per
+synapse (a single number when one weight fills them all) and, for an
+``explicit`` connector, the sorted lists of pre and post indices. The dense
+``weights`` and ``mask`` are views built on request, each refused by the
+memory budget (:mod:`rankorder.budget`) when it would not fit.
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import FrozenInstanceError, dataclass
 
 import numpy as np
 
+from rankorder import budget
 from rankorder.errors import RankorderError
 from rankorder.model import _checks as check
-from rankorder.model.populations import _arrays_equal
+from rankorder.model import _connectivity as conn
 
 CONNECTORS = ("one_to_one", "all_to_all", "explicit")
 SIGNS = ("excitatory", "inhibitory")
@@ -45,81 +53,204 @@ class STDP:
         return math.exp(-dt / self.tau_plus), math.exp(-dt / self.tau_minus)
 
 
-@dataclass(frozen=True, eq=False)
-class Projection:
-    """Synapses from ``pre`` (a population or input) to ``post`` (a population).
+_FIELDS = ("name", "pre", "post", "connector", "delay", "sign", "plasticity", "shape")
 
-    ``weights`` are magnitudes (>= 0), shape (pre.size, post.size); ``sign``
-    applies to all of them. ``connector`` says which synapses exist:
-    ``one_to_one`` (the diagonal), ``all_to_all`` (every pair), ``explicit``
-    (where ``mask`` is true). A scalar weight fills every existing synapse.
+
+class Projection:
+    """Synapses from ``pre`` (a population or input) to ``post`` (a population); frozen, compared by value.
+
+    ``connector`` says which synapses exist: ``one_to_one`` (neuron i to
+    neuron i), ``all_to_all`` (every pair), ``explicit`` (those listed, as
+    ``synapses=(pre indices, post indices)``, or where a boolean (pre, post)
+    ``mask`` is true). ``weights`` are magnitudes (>= 0); ``sign`` applies to
+    all of them. ``weights`` may be given as:
+
+    - a number: every synapse;
+    - ``all_to_all``: a (pre, post) matrix;
+    - ``one_to_one``: one weight per neuron, or an (n, n) matrix (its diagonal);
+    - ``explicit`` with ``mask``: a (pre, post) matrix, read where the mask is true;
+    - ``explicit`` with ``synapses``: one weight per listed synapse.
+
     ``delay`` is in steps (>= 1): a spike at step k reaches ``post`` at k + delay.
+    ``shape`` is (pre size, post size); a :class:`~rankorder.model.Network`
+    fills it in where the weights do not say it (a number, listed synapses).
+
+    :meth:`synapses` gives every connector's synapse list without a dense
+    matrix; ``weights``, ``mask`` and ``signed_weights`` are dense (pre, post)
+    views, built on first use through the memory budget.
     """
 
-    name: str
-    pre: str
-    post: str
-    connector: str
-    weights: np.ndarray
-    delay: int = 1
-    sign: str = "excitatory"
-    plasticity: STDP | None = None
-    mask: np.ndarray | None = field(default=None)
-    shape: tuple[int, int] | None = None  # (pre size, post size); Network fills it in for a scalar weight
+    __slots__ = _FIELDS + ("_pre", "_post", "_w", "_dense")
 
-    def __post_init__(self) -> None:
-        what = f"projection {self.name!r}"
-        check.name(self.name, "projection")
-        if self.connector not in CONNECTORS:
-            raise RankorderError(f"{what}: connector must be one of {CONNECTORS}, got {self.connector!r}")
-        if self.sign not in SIGNS:
-            raise RankorderError(f"{what}: sign must be one of {SIGNS}, got {self.sign!r}")
-        object.__setattr__(self, "delay", check.integer(self.delay, f"{what}: delay", 1))
-        if self.plasticity is not None and self.sign != "excitatory":
+    def __init__(self, name: str, pre: str, post: str, connector: str, weights, delay: int = 1,
+                 sign: str = "excitatory", plasticity: STDP | None = None, mask=None,
+                 shape: tuple[int, int] | None = None, *, synapses=None):
+        what = f"projection {name!r}"
+        check.name(name, "projection")
+        if connector not in CONNECTORS:
+            raise RankorderError(f"{what}: connector must be one of {CONNECTORS}, got {connector!r}")
+        if sign not in SIGNS:
+            raise RankorderError(f"{what}: sign must be one of {SIGNS}, got {sign!r}")
+        delay = check.integer(delay, f"{what}: delay", 1)
+        if plasticity is not None and not isinstance(plasticity, STDP):
+            raise RankorderError(f"{what}: plasticity must be an STDP rule, got {type(plasticity).__name__}")
+        if plasticity is not None and sign != "excitatory":
             raise RankorderError(f"{what}: plasticity is only supported on excitatory projections")
-        if self.shape is None:
-            w = np.asarray(self.weights, dtype=float)
-            if w.ndim == 0 and self.mask is None:
-                return  # a scalar weight: the network fills in the shape (see Network)
-            if w.ndim != 2 and self.mask is not None:
-                w = np.broadcast_to(w, np.shape(self.mask))
-            if w.ndim != 2:
-                raise RankorderError(f"{what}: weights must be a scalar or a (pre, post) matrix, got shape {w.shape}")
-            object.__setattr__(self, "shape", tuple(int(s) for s in w.shape))
-        n_pre, n_post = self.shape
-        if self.connector == "one_to_one" and n_pre != n_post:
-            raise RankorderError(f"{what}: one_to_one needs equal sizes, got pre {n_pre} and post {n_post}")
-        if self.connector == "explicit":
-            if self.mask is None:
-                raise RankorderError(f"{what}: an explicit connector needs a mask")
-            mask = check.array(self.mask, f"{what}: mask", (n_pre, n_post), dtype=bool)
-        elif self.connector == "one_to_one":
-            mask = check.array(np.eye(n_pre, dtype=bool), f"{what}: mask", (n_pre, n_post), dtype=bool)
+        shape = None if shape is None else conn.shape_of(shape, what)
+        pre_i = post_i = None
+        if connector != "explicit":
+            if mask is not None or synapses is not None:
+                raise RankorderError(f"{what}: mask and synapses are only for connector 'explicit', "
+                                     f"got connector {connector!r}")
+            read = conn.one_to_one if connector == "one_to_one" else conn.all_to_all
+            shape, w = read(weights, shape, what)
+        elif mask is not None and synapses is not None:
+            raise RankorderError(f"{what}: give an explicit connector a mask or synapses, not both")
+        elif mask is not None:
+            shape, pre_i, post_i, w = conn.from_mask(weights, mask, shape, what)
+        elif synapses is not None:
+            pre_i, post_i, w = conn.from_lists(weights, synapses, what)
+            if shape is not None:
+                conn.in_range(pre_i, post_i, shape, what)
         else:
-            mask = check.array(True, f"{what}: mask", (n_pre, n_post), dtype=bool)
-        object.__setattr__(self, "mask", mask)
-        w = np.asarray(check.array(self.weights, f"{what}: weights", (n_pre, n_post))) * mask
-        if np.any(w < 0):
-            raise RankorderError(f"{what}: weights are magnitudes and must be >= 0 (use sign='inhibitory'), "
-                                 f"got {w.min()!r}")
-        if self.plasticity is not None:
-            p = self.plasticity
-            bad = mask & ((w < p.w_min) | (w > p.w_max))
-            if np.any(bad):
-                raise RankorderError(f"{what}: initial weights must lie in [w_min, w_max] = [{p.w_min}, {p.w_max}], "
-                                     f"got {w[bad].flat[0]!r}")
-        w.setflags(write=False)
-        object.__setattr__(self, "weights", w)
+            raise RankorderError(f"{what}: an explicit connector needs a mask or synapses")
+        conn.values(w, what, plasticity)
+        for f, v in zip(_FIELDS, (name, pre, post, connector, delay, sign, plasticity, shape)):
+            object.__setattr__(self, f, v)
+        for f, v in (("_pre", pre_i), ("_post", post_i), ("_w", w), ("_dense", {})):
+            object.__setattr__(self, f, v)
+
+    # immutability, copies ------------------------------------------------------------------------------
+    def __setattr__(self, key, value):
+        raise FrozenInstanceError(f"cannot assign to field {key!r}")
+
+    def __delattr__(self, key):
+        raise FrozenInstanceError(f"cannot delete field {key!r}")
+
+    def __reduce__(self):
+        syn = None if self._pre is None else (self._pre, self._post)
+        return (_rebuild, (self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
+                           self.plasticity, self.shape, syn))
+
+    def placed(self, shape: tuple[int, int]) -> "Projection":
+        """This projection with its ``shape`` (pre size, post size) given; ``self`` if it has that shape."""
+        if self.shape == tuple(shape):
+            return self
+        syn = None if self._pre is None else (self._pre, self._post)
+        return Projection(self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
+                          self.plasticity, shape=shape, synapses=syn)
+
+    def with_weights(self, weights) -> "Projection":
+        """The same synapses with other weights: a number, one per synapse (in :meth:`synapses` order), or a
+        dense (pre, post) matrix read at the synapses."""
+        what = f"projection {self.name!r}"
+        shape = self._placed_or_refuse()
+        w = conn.floats(weights, f"{what}: weights")
+        if w.ndim == 1 and self.connector == "all_to_all" and w.size == self.n_synapses:
+            w = w.reshape(shape)
+        elif w.ndim == 2 and self.connector == "explicit":
+            if w.shape != shape:
+                raise RankorderError(f"{what}: weights must have shape {shape}, got {w.shape}")
+            w = w[self._pre, self._post]
+        syn = None if self._pre is None else (self._pre, self._post)
+        return Projection(self.name, self.pre, self.post, self.connector, w, self.delay, self.sign,
+                          self.plasticity, shape=shape, synapses=syn)
+
+    # the synapses ------------------------------------------------------------------------------------------
+    def _placed_or_refuse(self) -> tuple[int, int]:
+        if self.shape is None:
+            raise RankorderError(f"projection {self.name!r}: its shape is known once it is in a Network")
+        return self.shape
+
+    @property
+    def n_synapses(self) -> int:
+        n_pre, n_post = self._placed_or_refuse()
+        if self.connector == "explicit":
+            return int(self._pre.size)
+        return n_pre if self.connector == "one_to_one" else n_pre * n_post
+
+    @property
+    def synapse_weights(self) -> np.ndarray:
+        """The stored magnitudes, read-only: one per synapse in :meth:`synapses` order, or a 0-d array when one
+        number fills them all (nothing is allocated)."""
+        return self._w
+
+    def synapses(self, signed: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(pre, post, weight)``: one entry per synapse, sorted by pre index, then post index (the order
+        of ``np.nonzero(mask)``); int64, int64, float64, read-only. Weights are magnitudes unless ``signed``."""
+        n_pre, n_post = self._placed_or_refuse()
+        n = self.n_synapses
+        if self.connector == "explicit":
+            pre, post = self._pre, self._post
+        else:
+            budget.check(f"projection {self.name!r}: the synapse list of {n:,} synapses", 16 * n)
+            if self.connector == "one_to_one":
+                pre = post = conn.frozen(np.arange(n, dtype=np.int64))
+            else:
+                pre = conn.frozen(np.repeat(np.arange(n_pre, dtype=np.int64), n_post))
+                post = conn.frozen(np.tile(np.arange(n_post, dtype=np.int64), n_pre))
+        w = np.broadcast_to(self._w, (n,))  # read-only
+        if signed and self.sign == "inhibitory":
+            w = conn.frozen(-w)
+        return pre, post, w
+
+    # dense views ------------------------------------------------------------------------------------------
+    def _dense_view(self, kind: str) -> np.ndarray:
+        """The (pre, post) ``weights`` (0 where there is no synapse) or ``mask``, built once, through the budget."""
+        view = self._dense.get(kind)
+        if view is not None:
+            return view
+        n_pre, n_post = self._placed_or_refuse()
+        if kind == "weights" and self.connector == "all_to_all" and self._w.ndim == 1:
+            view = self._w.reshape(n_pre, n_post)  # stored row by row: a view, nothing allocated
+        else:
+            dtype = float if kind == "weights" else bool
+            budget.check(f"projection {self.name!r}: a dense {kind} matrix of {n_pre:,} x {n_post:,}",
+                         n_pre * n_post * np.dtype(dtype).itemsize)
+            if self.connector == "all_to_all":
+                view = np.full((n_pre, n_post), float(self._w) if kind == "weights" else True, dtype=dtype)
+            else:
+                view = np.zeros((n_pre, n_post), dtype=dtype)
+                pre, post, w = self.synapses()
+                view[pre, post] = w if kind == "weights" else True
+            view.setflags(write=False)
+        self._dense[kind] = view
+        return view
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Dense (pre, post) magnitudes, 0 where there is no synapse (built on first use, through the budget)."""
+        return self._dense_view("weights")
+
+    @property
+    def mask(self) -> np.ndarray:
+        """Dense (pre, post) booleans: where a synapse exists (built on first use, through the budget)."""
+        return self._dense_view("mask")
 
     @property
     def signed_weights(self) -> np.ndarray:
         return self.weights if self.sign == "excitatory" else -self.weights
 
-    @property
-    def n_synapses(self) -> int:
-        return int(self.mask.sum())
-
+    # value semantics -------------------------------------------------------------------------------------
     def __eq__(self, other: object) -> bool:
-        return _arrays_equal(self, other)
+        if type(other) is not Projection:
+            return False
+        if any(getattr(self, f) != getattr(other, f) for f in _FIELDS):
+            return False
+        for a, b in ((self._pre, other._pre), (self._post, other._post)):
+            if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
+                return False
+        n = np.broadcast_shapes(self._w.shape, other._w.shape)
+        return np.array_equal(np.broadcast_to(self._w, n), np.broadcast_to(other._w, n))
 
     __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        n = self.n_synapses if self.shape is not None else "?"
+        return (f"Projection(name={self.name!r}, pre={self.pre!r}, post={self.post!r}, connector={self.connector!r}, "
+                f"shape={self.shape}, synapses={n}, delay={self.delay}, sign={self.sign!r}, "
+                f"plasticity={self.plasticity!r})")
+
+
+def _rebuild(name, pre, post, connector, w, delay, sign, plasticity, shape, syn) -> Projection:
+    return Projection(name, pre, post, connector, w, delay, sign, plasticity, shape=shape, synapses=syn)

@@ -47,27 +47,30 @@ class _Proj:
 
     def __init__(self, p, dt: float):
         self.spec = p
-        self.diag = p.connector == "one_to_one"
-        self.mask = p.mask
-        self.full = bool(p.mask.all())  # every synapse exists: the mask cannot change a weight
-        self.w = np.array(p.signed_weights, dtype=float)  # (pre, post); current weights
         self.stdp = p.plasticity
         self.clean = True  # plastic weights are within [w_min, w_max] on the mask and 0 off it
         if self.stdp is not None:
             self.dx, self.dy = self.stdp.trace_decay(dt)
-        self.mask_u8 = np.ascontiguousarray(p.mask, dtype=np.uint8)
-        self.sparse = (not self.diag and self.stdp is None and p.connector == "explicit"
-                       and p.mask.sum() <= SPARSE_DENSITY * p.mask.size)
+        # static one_to_one and sparse explicit: CSR rows from the synapse list, no dense matrix
+        self.sparse = self.stdp is None and (p.connector == "one_to_one" or (
+            p.connector == "explicit" and p.n_synapses <= SPARSE_DENSITY * p.shape[0] * p.shape[1]))
+        self.diag = p.connector == "one_to_one" and not self.sparse
         if self.sparse:  # CSR by presynaptic neuron, columns ascending within a row
-            rows, cols = np.nonzero(p.mask)
-            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=p.mask.shape[0]))])
-            self.indices = cols.astype(np.int64)
-            self.data = self.w[rows, cols]
+            rows, self.indices, w = p.synapses(signed=True)
+            self.data = np.ascontiguousarray(w, dtype=float)
+            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=p.shape[0]))])
+            self.w = self.mask = self.mask_u8 = None
+            self.full = False
+            return
+        self.mask = p.mask
+        self.full = bool(p.mask.all())  # every synapse exists: the mask cannot change a weight
+        self.w = np.array(p.signed_weights, dtype=float)  # (pre, post); current weights
+        self.mask_u8 = np.ascontiguousarray(p.mask, dtype=np.uint8)
 
     def deliver(self, s_pre: np.ndarray) -> np.ndarray:
         """(trials, pre) spikes -> (trials, post) input: the sum over spiking rows, in row order."""
         trials = s_pre.shape[0]
-        n_post = self.w.shape[1]
+        n_post = self.spec.shape[1]
         if self.diag:
             return s_pre * np.diagonal(self.w)
         if self.sparse:
@@ -289,7 +292,7 @@ class CompiledNumpy(Compiled):
         projs = self._projs
         on = [p.stdp is not None and learn[p.spec.name] for p in projs]
         kind = kernel.i64([0 if p.diag else 2 if p.sparse else 1 for p in projs])
-        tmp = np.zeros(max([p.w.shape[1] for p in projs], default=1))
+        tmp = np.zeros(max([p.spec.shape[1] for p in projs], default=1))
         stdp = [p.stdp for p in projs]
         par = {f: kernel.f64([getattr(r, f) if r is not None else 0.0 for r in stdp])
                for f in ("A_plus", "A_minus", "w_min", "w_max")}
