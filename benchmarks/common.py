@@ -199,7 +199,7 @@ def synaptic_events(network, result) -> int:
     for p in network.projections:
         s = result.spikes[p.pre]
         if len(s):
-            out_degree = p.mask.sum(axis=1)
+            out_degree = p.fan_out()
             total += int(out_degree[s[:, 2]].sum())
     return total
 

@@ -15,10 +15,13 @@ import re
 
 from rankorder.errors import RankorderError
 
-#: bytes per synapse while a projection is built (rankorder.model stores synapses, never a dense matrix it
-#: was not given): the float64 weight, the int64 pre and post indices of a listed synapse, and the
-#: temporaries of validation and sorting; see SYNAPSE_BYTES_MEASURED
-SYNAPSE_BYTES = 64
+#: bytes per synapse while a projection is built: its float64 weight and the temporaries of validation
+#: (16 measured by tracemalloc for 10^6 one_to_one and all_to_all synapses read from a file), and the bool
+#: mask a backend may ask of an all_to_all projection; no (pre, post) matrix is made for the others
+SYNAPSE_BYTES = 8 + 1 + 8 + 8
+#: bytes more per synapse of an explicit connector, which lists it: the int64 pre and post indices as read,
+#: as stored, and the order check (56 in all measured for 2 x 10^5 synapses read from a file)
+LISTED_SYNAPSE_BYTES = 40
 #: bytes per neuron of a LIF population (bias, u, v, spike flags, refractory counter) in a simulator
 NEURON_BYTES = 64
 
@@ -118,10 +121,11 @@ def simulated_bytes(traversals: int) -> int:
     return traversals * SIMULATED_TRAVERSAL_BYTES
 
 
-def network_bytes(neurons: int, synapses: int) -> int:
+def network_bytes(neurons: int, synapses: int, listed: int = 0) -> int:
     """Memory to build a network of ``neurons`` LIF neurons whose projections hold ``synapses`` synapses
-    (an all-to-all projection holds pre x post, a one-to-one one n, an explicit one those it lists)."""
-    return neurons * NEURON_BYTES + synapses * SYNAPSE_BYTES
+    (an all-to-all projection pre x post, a one-to-one one n, an explicit one those it lists), ``listed``
+    of them listed by explicit connectors."""
+    return neurons * NEURON_BYTES + synapses * SYNAPSE_BYTES + listed * LISTED_SYNAPSE_BYTES
 
 
 def prediction_bytes(objects: int, train: int, test: int, contacts: int, features: int) -> int:

@@ -100,7 +100,7 @@ def from_lists(weights: object, synapses: object, what: str):
                                  f"(e.g. {a.flat[0]!r})")
         if a.size and a.min() < 0:
             raise RankorderError(f"{what}: synapses' {end} indices must be >= 0, got {int(a.min())}")
-        ends.append(a.astype(np.int64))
+        ends.append(a.astype(np.int64, copy=False))
     pre, post = ends
     if pre.size != post.size:
         raise RankorderError(f"{what}: synapses list {pre.size} pre and {post.size} post indices")
@@ -108,6 +108,9 @@ def from_lists(weights: object, synapses: object, what: str):
     if w.ndim not in (0, 1) or (w.ndim == 1 and w.size != pre.size):
         raise RankorderError(f"{what}: weights of listed synapses must be a scalar or one per synapse "
                              f"({pre.size}), got shape {w.shape}")
+    step = np.diff(pre)
+    if np.all((step > 0) | ((step == 0) & (np.diff(post) > 0))):  # already sorted, each listed once
+        return frozen(pre.copy()), frozen(post.copy()), frozen(w.copy())
     order = np.lexsort((post, pre))
     pre, post = pre[order], post[order]
     same = (pre[1:] == pre[:-1]) & (post[1:] == post[:-1])

@@ -121,7 +121,7 @@ def _projection(p: Any, w: str, sizes: dict[str, int], version: int) -> Projecti
     if shape != (sizes[pre], sizes[post]):
         raise RankorderError(f"{w}.shape is {list(shape)}, but {pre!r} -> {post!r} has sizes "
                              f"[{sizes[pre]}, {sizes[post]}]")
-    synapses = mask = None
+    synapses = None
     if connector == "explicit":
         if "synapses" not in p:
             raise RankorderError(f"{w}: missing field 'synapses' (an explicit connector lists its synapses)")
@@ -131,9 +131,8 @@ def _projection(p: Any, w: str, sizes: dict[str, int], version: int) -> Projecti
         raise RankorderError(f"{w}.synapses is only for connector 'explicit', got connector {connector!r}")
     if version == 1:  # dense (pre, post) weights for every connector
         weights = S.scalar_or_values(p, "weights", w, shape, 0.0, S.MAGNITUDE)
-        if synapses is not None:
-            mask, synapses = np.zeros(shape, dtype=bool), None
-            mask[syn[:, 0], syn[:, 1]] = True
+        if synapses is not None and not isinstance(weights, float):
+            weights = weights[syn[:, 0], syn[:, 1]]
     else:  # what the projection stores: see to_dict
         per = {"one_to_one": (shape[0],), "explicit": (len(syn),) if synapses is not None else ()}
         weights = S.scalar_or_values(p, "weights", w, per.get(connector, shape), 0.0, S.MAGNITUDE)
@@ -148,7 +147,7 @@ def _projection(p: Any, w: str, sizes: dict[str, int], version: int) -> Projecti
         plasticity = STDP(*amp, *tau, *bounds)
     return Projection(S.text(p, "name", w), pre, post, connector, weights,
                       S.integer(p, "delay", w, 1, S.MAX_STEPS, default=1),
-                      S.text(p, "sign", w, default="excitatory"), plasticity, mask, shape, synapses=synapses)
+                      S.text(p, "sign", w, default="excitatory"), plasticity, shape=shape, synapses=synapses)
 
 
 def _estimate(d: dict, where: str) -> None:
@@ -156,19 +155,19 @@ def _estimate(d: dict, where: str) -> None:
     from rankorder import budget
 
     neurons = sum(p.get("size", 0) for p in d["populations"] if isinstance(p, dict) and isinstance(p.get("size"), int))
-    synapses = 0
+    synapses = listed = 0
     for p in d.get("projections", []):
         shape = p.get("shape") if isinstance(p, dict) else None
         if not (isinstance(shape, list) and len(shape) == 2 and all(isinstance(s, int) and s > 0 for s in shape)):
             continue
-        listed = p.get("synapses")
-        if p.get("connector") == "explicit" and isinstance(listed, list):
-            synapses += len(listed)
+        if p.get("connector") == "explicit" and isinstance(p.get("synapses"), list):
+            synapses += len(p["synapses"])
+            listed += len(p["synapses"])
         elif p.get("connector") == "one_to_one":
             synapses += min(shape)
         else:  # all_to_all (a dense weight list in the file is bounded by the file's own size)
             synapses += shape[0] * shape[1]
-    budget.check(f"{where} ({neurons:,} neurons, {synapses:,} synapses)", budget.network_bytes(neurons, synapses))
+    budget.check(f"{where} ({neurons:,} neurons, {synapses:,} synapses)", budget.network_bytes(neurons, synapses, listed))
 
 
 def from_dict(d: dict[str, Any]) -> Network:

@@ -194,6 +194,20 @@ class Projection:
             w = conn.frozen(-w)
         return pre, post, w
 
+    def fan_in(self) -> np.ndarray:
+        """Synapses onto each post neuron (int64, one per post neuron), without a dense matrix."""
+        n_pre, n_post = self._placed_or_refuse()
+        if self.connector == "explicit":
+            return np.bincount(self._post, minlength=n_post)
+        return np.full(n_post, n_pre if self.connector == "all_to_all" else 1, dtype=np.int64)
+
+    def fan_out(self) -> np.ndarray:
+        """Synapses from each pre neuron (int64, one per pre neuron), without a dense matrix."""
+        n_pre, n_post = self._placed_or_refuse()
+        if self.connector == "explicit":
+            return np.bincount(self._pre, minlength=n_pre)
+        return np.full(n_pre, n_post if self.connector == "all_to_all" else 1, dtype=np.int64)
+
     # dense views ------------------------------------------------------------------------------------------
     def _dense_view(self, kind: str) -> np.ndarray:
         """The (pre, post) ``weights`` (0 where there is no synapse) or ``mask``, built once, through the budget."""

@@ -23,7 +23,7 @@ class Layout:
             n += p.size
         self.n = n
         self.n_in = sum(i.size for i in net.inputs)
-        live = [pr for pr in net.projections if pr.mask.any()]  # no synapse: nothing to simulate
+        live = [pr for pr in net.projections if pr.n_synapses]  # no synapse: nothing to simulate
         self.slots = max([pr.delay for pr in live], default=1)
         #: population -> its longest incoming delay, where that is > 1 (slots 2.. are shifted for these only)
         self.depth = {}
@@ -43,7 +43,7 @@ class Layout:
         for key, projs in self.groups.items():
             start = 0
             for pr in projs:
-                ii, jj = np.nonzero(pr.mask)
+                ii, jj, _ = pr.synapses()
                 self.where[pr.name] = (key, start, ii, jj)
                 start += len(ii)
 
@@ -54,7 +54,7 @@ class Layout:
             _, _, ii, jj = self.where[pr.name]
             out["i"].append(self.offset[pr.pre] + ii)
             out["j"].append(self.offset[pr.post] + jj)
-            out["w"].append(np.asarray(MAPPING["synapses"]["w"][1](pr), dtype=float)[ii, jj])
+            out["w"].append(np.asarray(MAPPING["synapses"]["w"][1](pr), dtype=float))
         return {k: np.concatenate(v) for k, v in out.items()}
 
     def neuron_arrays(self, net: Network) -> dict[str, np.ndarray]:

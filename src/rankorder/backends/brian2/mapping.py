@@ -38,7 +38,8 @@ MAPPING = {
     },
     #: projections: (declaration, value from the projection ``pr`` or from the group's STDP ``st``)
     "synapses": {
-        "w": ("w : 1", lambda pr: pr.signed_weights),  # per synapse; signed for static, magnitude for plastic
+        # per synapse, in pr.synapses() order; signed for static, magnitude for plastic
+        "w": ("w : 1", lambda pr: pr.synapses(signed=True)[2]),
         "learn": ("learn : boolean", None),  # per synapse: the run has learning on for its projection
         "Ap": ("Ap : 1 (shared, constant)", lambda st: st.A_plus),
         "Am": ("Am : 1 (shared, constant)", lambda st: st.A_minus),

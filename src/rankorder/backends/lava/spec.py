@@ -30,7 +30,7 @@ def refusal(network: Network, precision: str) -> str | None:
         s = pr.plasticity
         if pr.delay != 1:
             return f"plastic projection {pr.name!r}: delay {pr.delay}: LearningDense has no delay (delay 1 only)"
-        if not pr.mask.all():
+        if pr.n_synapses < pr.shape[0] * pr.shape[1]:
             return (f"plastic projection {pr.name!r}: connector {pr.connector!r} leaves synapses out, and "
                     f"LearningDense updates every entry of its matrix")
         if pr.sign != "excitatory":

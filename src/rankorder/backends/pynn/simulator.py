@@ -140,12 +140,12 @@ class CompiledPyNN(HeldWeights):
         inputs = {i.name for i in net.inputs}
         for pr in net.projections:
             c = self.cells[pr.post]
-            w = self._w.get(pr.name, pr.weights)
-            ii, jj = np.nonzero(pr.mask)
+            ii, jj, w = pr.synapses()
+            w = self._w[pr.name][ii, jj] if pr.name in self._w else w
             if ii.size == 0:  # no synapse (an explicit mask drawn empty): nothing to build (pyNN.brian2 refuses it)
                 continue
             sign = 1.0 if pr.sign == "excitatory" else -1.0  # PyNN: current-based inhibitory weights are negative
-            conn = np.column_stack([ii, jj, sign * tr.pynn_weight(w[ii, jj], c), np.full(ii.size, pr.delay * dt)])
+            conn = np.column_stack([ii, jj, sign * tr.pynn_weight(w, c), np.full(ii.size, pr.delay * dt)])
             receptor = "excitatory" if pr.sign == "excitatory" else "inhibitory"
             if pr.plasticity is not None and learn[pr.name]:
                 s = tr.stdp_params(pr.plasticity, c.w_scale)

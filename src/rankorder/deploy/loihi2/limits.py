@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from rankorder.fixed_point import formats as F
 from rankorder.errors import RankorderError
 from rankorder.model import Network
@@ -53,7 +55,7 @@ def resources(network: Network) -> dict:
         incoming = [pr for pr in network.projections if pr.post == p.name]
         synapses = sum(pr.n_synapses for pr in incoming)
         mem = sum(math.ceil(pr.n_synapses * synapse_bits(pr) / 8) for pr in incoming)
-        fan_in = max((int(sum(pr.mask[:, j].sum() for pr in incoming)) for j in range(p.size)), default=0)
+        fan_in = int(sum((pr.fan_in() for pr in incoming), np.zeros(p.size, dtype=np.int64)).max())
         cores = max(1, math.ceil(p.size / L["neurons_per_core"]),
                     math.ceil(mem / L["synaptic_memory_per_core_bytes"]))
         pops[p.name] = {"neurons": p.size, "synapses_in": int(synapses), "synaptic_memory_bytes": int(mem),

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder import io
+from rankorder import budget, io
 from rankorder.deploy.nir import encoding, schema
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import LatencyInput, Network
@@ -69,8 +69,11 @@ def to_graph(net: Network):
             du=p.du, dv=p.dv, bias=p.bias.tolist(), refractory=p.refractory, reset_interval=p.reset_interval,
             reset_offset=p.reset_offset))
     for pr in net.projections:
+        # NIR's Linear is dense: its (post, pre) matrix and the model's dense view, refused when they would not fit
+        budget.check(f"export nir: projection {pr.name!r} as a dense NIR Linear of {pr.shape[1]:,} x "
+                     f"{pr.shape[0]:,}", 16 * pr.shape[0] * pr.shape[1])
         m = dict(connector=pr.connector, sign=pr.sign, delay=pr.delay,
-                 synapses=np.argwhere(pr.mask).tolist() if pr.connector == "explicit" else None)
+                 synapses=np.stack(pr.synapses()[:2], axis=1).tolist() if pr.connector == "explicit" else None)
         if pr.plasticity is not None:
             s = pr.plasticity
             m["plasticity"] = dict(rule="stdp", A_plus=s.A_plus, A_minus=s.A_minus, tau_plus=s.tau_plus,

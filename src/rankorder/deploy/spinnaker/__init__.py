@@ -80,9 +80,9 @@ def network_data(net: Network) -> dict:
                      "params": {k: (np.asarray(v).tolist() if np.ndim(v) else float(v)) for k, v in params.items()}})
     projs = []
     for pr in net.projections:
-        ii, jj = np.nonzero(pr.mask)
+        ii, jj, w = pr.synapses()
         sign = 1.0 if pr.sign == "excitatory" else -1.0
-        w = sign * pr.weights[ii, jj] * cells[pr.post].w_scale
+        w = sign * w * cells[pr.post].w_scale
         conns = np.column_stack([ii, jj, w, np.full(ii.size, pr.delay * dt)])
         d = {"name": pr.name, "pre": pr.pre, "post": pr.post, "receptor": "excitatory" if sign > 0 else "inhibitory",
              "nA_per_weight": cells[pr.post].w_scale,

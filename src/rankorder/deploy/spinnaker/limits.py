@@ -99,7 +99,7 @@ def spinnaker2_estimate(net: Network) -> dict:
     usable = s2["sram_per_pe_bytes"] - s2["reserved_per_pe_bytes"]
     incoming = {p.name: np.zeros(p.size, dtype=np.int64) for p in net.populations}
     for pr in net.projections:
-        incoming[pr.post] += pr.mask.sum(axis=0)
+        incoming[pr.post] += pr.fan_in()
     rows, total_pes = [], 0
     for p in net.populations:
         per_neuron = s2["bytes_per_neuron"] + s2["bytes_per_synapse"] * incoming[p.name]
