@@ -102,3 +102,10 @@ def test_energy_scale_prices_the_network_and_every_dense_baseline(tmp_path):
     ratio = r["pj_per_inference"]["network"]["spinnaker1_system"] / r["pj_per_inference"]["network"]["spinnaker1_incremental"]
     assert ratio == pytest.approx(5.9e6 / 8e3)  # both price synaptic events only
     assert (tmp_path / "energy_scale.png").stat().st_size > 0
+
+
+def test_sparse_projection_runs_a_one_to_one_network_with_dense_views_refused(tmp_path):
+    bench(tmp_path, "sparse_projection.py", "--neurons", "20000", "--steps", "5")
+    r = json.loads((tmp_path / "sparse_projection.json").read_text())["result"]
+    assert r["ok"] and r["spikes_as_expected"] and r["spikes"] == {"a": 20, "b": 10}
+    assert r["synapses"] == 40000 and set(r["stages"]) == {"build", "save", "load", "compile", "run"}
