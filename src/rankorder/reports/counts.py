@@ -54,14 +54,15 @@ def count_run(network: Network, spikes: Mapping[str, np.ndarray], trials: int, s
     projs: dict[str, dict] = {}
     arrivals: dict[str, list] = {p.name: [] for p in network.populations}  # (trial, step, neuron) linear
     for pr in network.projections:
-        fan_out = pr.mask.sum(axis=1).astype(float)
-        nonzero = (pr.mask & (pr.weights != 0)).sum(axis=1).astype(float)
+        rows, cols, w = pr.synapses()  # row-major: each pre neuron's targets are contiguous
+        fan_out = pr.fan_out().astype(float)
+        nonzero = np.bincount(rows[w != 0], minlength=pr.shape[0]).astype(float)
         pre = sp[pr.pre]
         events = _per_trial(pre, trials, fan_out)
         d = {"pre": pr.pre, "post": pr.post, "synapses": pr.n_synapses, "delay": pr.delay, "events": events,
              "effective_acs": _per_trial(pre, trials, nonzero), "plastic_updates": np.zeros(trials, dtype=np.int64)}
         if learn.get(pr.name, False):
-            fan_in = pr.mask.sum(axis=0).astype(float)
+            fan_in = pr.fan_in().astype(float)
             d["plastic_updates"] = events + _per_trial(sp[pr.post], trials, fan_in)
         projs[pr.name] = d
         pops[pr.pre]["events_out"] += events
@@ -69,9 +70,8 @@ def count_run(network: Network, spikes: Mapping[str, np.ndarray], trials: int, s
         # which post neurons receive at least one event at each step (arrival = send step + delay)
         p = pre[pre[:, 1] + pr.delay < steps]
         if p.shape[0]:
-            rows, cols = np.nonzero(pr.mask)  # row-major: each pre neuron's targets are contiguous
-            start = np.searchsorted(rows, np.arange(pr.mask.shape[0]))
-            n_t = pr.mask.sum(axis=1)[p[:, 2]]
+            start = np.searchsorted(rows, np.arange(pr.shape[0]))
+            n_t = pr.fan_out()[p[:, 2]]
             which = np.repeat(np.arange(p.shape[0]), n_t)
             offset = np.arange(which.size) - np.repeat(np.cumsum(n_t) - n_t, n_t)
             post_size = network.size(pr.post)
