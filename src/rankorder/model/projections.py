@@ -128,17 +128,19 @@ class Projection:
         raise FrozenInstanceError(f"cannot delete field {key!r}")
 
     def __reduce__(self):
-        syn = None if self._pre is None else (self._pre, self._post)
         return (_rebuild, (self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
-                           self.plasticity, self.shape, syn))
+                           self.plasticity, self.shape, self._listed))
+
+    @property
+    def _listed(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return None if self._pre is None else (self._pre, self._post)
 
     def placed(self, shape: tuple[int, int]) -> "Projection":
-        """This projection with its ``shape`` (pre size, post size) given; ``self`` if it has that shape."""
+        """This projection, whose weights did not say its shape, given its (pre size, post size)."""
         if self.shape == tuple(shape):
             return self
-        syn = None if self._pre is None else (self._pre, self._post)
-        return Projection(self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
-                          self.plasticity, shape=shape, synapses=syn)
+        return _rebuild(self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
+                        self.plasticity, shape, self._listed)
 
     def with_weights(self, weights) -> "Projection":
         """The same synapses with other weights: a number, one per synapse (in :meth:`synapses` order), or a
@@ -152,9 +154,8 @@ class Projection:
             if w.shape != shape:
                 raise RankorderError(f"{what}: weights must have shape {shape}, got {w.shape}")
             w = w[self._pre, self._post]
-        syn = None if self._pre is None else (self._pre, self._post)
-        return Projection(self.name, self.pre, self.post, self.connector, w, self.delay, self.sign,
-                          self.plasticity, shape=shape, synapses=syn)
+        return _rebuild(self.name, self.pre, self.post, self.connector, w, self.delay, self.sign,
+                        self.plasticity, shape, self._listed)
 
     # the synapses ------------------------------------------------------------------------------------------
     def _placed_or_refuse(self) -> tuple[int, int]:
