@@ -152,7 +152,7 @@ def test_schema_1_files_still_load():
     assert old.projection("d").synapses()[2].tolist() == [0.1, 0.2, 0.3]
     assert x.synapses()[0].tolist() == [0, 1, 1, 2] and x.synapses()[2].tolist() == [0.1, 0.3, 0.5, 0.8]
     net = traversal_network(3, 2)
-    w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape) for p in net.plastic}
+    w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape) for p in net.plastic_projections}
     assert load(DATA / "traversal-3x2-v1.json") == net.with_weights(w)
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from rankorder.errors import RankorderError
-from rankorder.model import _checks as check
+from rankorder import _checks as check
 
 
 def frozen(a: np.ndarray) -> np.ndarray:
