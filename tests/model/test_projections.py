@@ -1,6 +1,7 @@
 """Projections store synapses: the synapse list of every connector, dense views only on request, strict checks,
 schema 1 files still read, and a one-to-one network that builds, saves, loads and runs with no dense matrix."""
 
+import dataclasses
 import json
 import pickle
 from pathlib import Path
@@ -111,12 +112,23 @@ def test_with_weights_takes_dense_per_synapse_or_scalar():
     assert net.with_weights({"x": [0.7, 0.7]}) == net.with_weights({"x": 0.7}) == a.with_weights({"o": 0.5})
 
 
-def test_pickle_keeps_a_projection_and_its_immutability():
-    pr = _net(Projection("x", "in", "a", "explicit", [0.3, 0.1], synapses=([2, 0], [1, 1]))).projection("x")
+@pytest.mark.parametrize("pr", [
+    Projection("x", "in", "a", "explicit", [0.3, 0.1], synapses=([2, 0], [1, 1]), shape=(3, 3)),
+    Projection("x", "in", "a", "all_to_all", np.arange(9.0).reshape(3, 3)),
+    Projection("x", "in", "a", "one_to_one", [0.1, 0.2, 0.3], plasticity=STDP()),
+    Projection("x", "in", "a", "one_to_one", 0.5)])
+def test_copies_keep_the_synapses_and_immutability(pr):
     back = pickle.loads(pickle.dumps(pr))
-    assert back == pr and back.shape == (3, 3)
+    assert back == pr and back.shape == pr.shape
     with pytest.raises(AttributeError):
         back.delay = 3
+    later = dataclasses.replace(pr, delay=4)
+    assert later.delay == 4 and later != pr and dataclasses.replace(later, delay=1) == pr
+    if pr.shape is not None:
+        assert np.array_equal(later.synapses()[2], pr.synapses()[2])
+        doubled = dataclasses.replace(pr, weights=2 * pr.weights)  # dense, read at the synapses
+        assert np.array_equal(doubled.synapses()[2], 2 * pr.synapses()[2])
+        assert np.array_equal(doubled.synapses()[0], pr.synapses()[0])
 
 
 def _sparse_net():

@@ -120,6 +120,22 @@ def from_lists(weights: object, synapses: object, what: str):
     return frozen(pre), frozen(post), frozen(w[order] if w.ndim else w.copy())
 
 
+def kept_synapses(weights: object, connector: str, shape: tuple[int, int] | None, listed, what: str):
+    """Weights for synapses a projection keeps (a copy): a dense (pre, post) matrix is read at the ``listed``
+    synapses, and an all_to_all's one weight per synapse (row by row) is its matrix."""
+    w = floats(weights, f"{what}: weights")
+    if shape is None or w.ndim == 0:
+        return w
+    if connector == "explicit" and listed is not None and w.ndim == 2:
+        if w.shape != shape:
+            raise RankorderError(f"{what}: weights must have shape {shape}, got {w.shape}")
+        in_range(listed[0], listed[1], shape, what)
+        return w[listed[0], listed[1]]
+    if connector == "all_to_all" and w.ndim == 1 and w.size == shape[0] * shape[1]:
+        return w.reshape(shape)
+    return w
+
+
 def in_range(pre: np.ndarray, post: np.ndarray, shape: tuple[int, int], what: str) -> None:
     for end, idx, n in (("pre", pre, shape[0]), ("post", post, shape[1])):
         if idx.size and idx.max() >= n:

@@ -9,6 +9,7 @@ memory budget (:mod:`rankorder.budget`) when it would not fit.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import FrozenInstanceError
 
 import numpy as np
@@ -48,15 +49,28 @@ class Projection:
     :meth:`synapses` gives every connector's synapse list without a dense
     matrix; ``weights``, ``mask`` and ``signed_weights`` are dense (pre, post)
     views, built on first use through the memory budget.
+
+    ``dataclasses.replace(projection, delay=2)`` works as on a dataclass and
+    keeps the synapses; given ``weights`` (a number, one per synapse, or a
+    dense matrix read at the synapses), it keeps the synapses and replaces
+    the weights.
     """
 
     __slots__ = _FIELDS + ("_pre", "_post", "_w", "_dense")
 
-    def __init__(self, name: str, pre: str, post: str, connector: str, weights, delay: int = 1,
+    def __init__(self, name: str, pre: str, post: str, connector: str, weights=None, delay: int = 1,
                  sign: str = "excitatory", plasticity: STDP | None = None, mask=None,
-                 shape: tuple[int, int] | None = None, *, synapses=None):
+                 shape: tuple[int, int] | None = None, *, synapses=None, _stored=None):
         what = f"projection {name!r}"
         check.name(name, "projection")
+        if _stored is not None:  # a copy (dataclasses.replace, pickle): its synapses, unless others are given
+            stored_w, listed = _stored
+            if connector == "explicit" and mask is None and synapses is None:
+                synapses = listed
+            weights = conn.kept_synapses(stored_w if weights is None else weights, connector, shape,
+                                         synapses if mask is None else None, what)
+        elif weights is None:
+            raise RankorderError(f"{what}: weights are required (a number, or the connector's array)")
         if connector not in CONNECTORS:
             raise RankorderError(f"{what}: connector must be one of {CONNECTORS}, got {connector!r}")
         if sign not in SIGNS:
@@ -98,34 +112,23 @@ class Projection:
         raise FrozenInstanceError(f"cannot delete field {key!r}")
 
     def __reduce__(self):
-        return (_rebuild, (self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
-                           self.plasticity, self.shape, self._listed))
+        return (_copy, (self.name, self.pre, self.post, self.connector, self.delay, self.sign, self.plasticity,
+                        self.shape, self._stored))
 
     @property
-    def _listed(self) -> tuple[np.ndarray, np.ndarray] | None:
-        return None if self._pre is None else (self._pre, self._post)
+    def _stored(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """(weights as stored, the listed (pre, post) indices or None): what a copy keeps."""
+        return self._w, None if self._pre is None else (self._pre, self._post)
 
     def placed(self, shape: tuple[int, int]) -> "Projection":
         """This projection, whose weights did not say its shape, given its (pre size, post size)."""
-        if self.shape == tuple(shape):
-            return self
-        return _rebuild(self.name, self.pre, self.post, self.connector, self._w, self.delay, self.sign,
-                        self.plasticity, shape, self._listed)
+        return self if self.shape == tuple(shape) else dataclasses.replace(self, shape=tuple(shape))
 
     def with_weights(self, weights) -> "Projection":
         """The same synapses with other weights: a number, one per synapse (in :meth:`synapses` order), or a
         dense (pre, post) matrix read at the synapses."""
-        what = f"projection {self.name!r}"
-        shape = self._placed_or_refuse()
-        w = conn.floats(weights, f"{what}: weights")
-        if w.ndim == 1 and self.connector == "all_to_all" and w.size == self.n_synapses:
-            w = w.reshape(shape)
-        elif w.ndim == 2 and self.connector == "explicit":
-            if w.shape != shape:
-                raise RankorderError(f"{what}: weights must have shape {shape}, got {w.shape}")
-            w = w[self._pre, self._post]
-        return _rebuild(self.name, self.pre, self.post, self.connector, w, self.delay, self.sign,
-                        self.plasticity, shape, self._listed)
+        self._placed_or_refuse()
+        return dataclasses.replace(self, weights=weights)
 
     # the synapses ------------------------------------------------------------------------------------------
     def _placed_or_refuse(self) -> tuple[int, int]:
@@ -237,5 +240,24 @@ class Projection:
                 f"plasticity={self.plasticity!r})")
 
 
-def _rebuild(name, pre, post, connector, w, delay, sign, plasticity, shape, syn) -> Projection:
-    return Projection(name, pre, post, connector, w, delay, sign, plasticity, shape=shape, synapses=syn)
+def _copy(name, pre, post, connector, delay, sign, plasticity, shape, stored) -> Projection:
+    return Projection(name, pre, post, connector, None, delay, sign, plasticity, shape=shape, _stored=stored)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Fields:
+    """Projection's fields as ``dataclasses`` sees them (``replace``, ``fields``): the stored synapses, never
+    the dense views."""
+
+    name: str
+    pre: str
+    post: str
+    connector: str
+    delay: int
+    sign: str
+    plasticity: STDP | None
+    shape: tuple[int, int] | None
+    _stored: tuple
+
+
+Projection.__dataclass_fields__ = _Fields.__dataclass_fields__  # type: ignore[attr-defined]
