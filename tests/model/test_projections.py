@@ -163,9 +163,9 @@ def test_schema_1_files_still_load():
     assert json.loads((DATA / "connectors-v1.json").read_text())["schema_version"] == 1
     assert old.projection("d").synapses()[2].tolist() == [0.1, 0.2, 0.3]
     assert x.synapses()[0].tolist() == [0, 1, 1, 2] and x.synapses()[2].tolist() == [0.1, 0.3, 0.5, 0.8]
-    net = traversal_network(3, 2)
+    net = traversal_network(3, 2, levels=4)
     w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape) for p in net.plastic_projections}
-    assert load(DATA / "traversal-3x2-v1.json") == net.with_weights(w)
+    assert load(DATA / "traversal-3x2-levels4-v1.json") == net.with_weights(w)
 
 
 @st.composite

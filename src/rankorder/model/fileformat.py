@@ -167,7 +167,8 @@ def _estimate(d: dict, where: str) -> None:
             synapses += min(shape)
         else:  # all_to_all (a dense weight list in the file is bounded by the file's own size)
             synapses += shape[0] * shape[1]
-    budget.check(f"{where} ({neurons:,} neurons, {synapses:,} synapses)", budget.network_bytes(neurons, synapses, listed))
+    budget.check(f"{where} ({neurons:,} neurons, {synapses:,} synapses)",
+                 budget.network_bytes(neurons, synapses, listed))
 
 
 def from_dict(d: dict[str, Any]) -> Network:
