@@ -163,9 +163,12 @@ def test_schema_1_files_still_load():
     assert json.loads((DATA / "connectors-v1.json").read_text())["schema_version"] == 1
     assert old.projection("d").synapses()[2].tolist() == [0.1, 0.2, 0.3]
     assert x.synapses()[0].tolist() == [0, 1, 1, 2] and x.synapses()[2].tolist() == [0.1, 0.3, 0.5, 0.8]
-    net = traversal_network(3, 2, levels=4)
-    w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape) for p in net.plastic_projections}
-    assert load(DATA / "traversal-3x2-levels4-v1.json") == net.with_weights(w)
+    back = load(DATA / "traversal-3x2-levels4-v1.json")
+    net = traversal_network(3, 2, levels=4, shared_teacher=False)  # the network as it was built then
+    w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape)
+         for p in net.plastic_projections}
+    assert back == dataclasses.replace(net.with_weights(w), metadata=back.metadata)  # metadata: the builder's keys
+    assert back.projection("gate_0").n_synapses == 3 * 4 and back.projection("order_0").n_synapses == 9 * 4
 
 
 @st.composite
