@@ -129,7 +129,7 @@ def test_fixed_point_weights_are_the_quantised_ones():
     gain = c.quantised.projs["w"].gain
     np.testing.assert_allclose(c.weights["w"] * gain, np.rint(net.projection("w").weights * gain))
     r = c.run(**runs[0])
-    assert r.settings == {"precision": "fixed", "graph": "stock"}
+    assert r.settings == {"precision": "fixed", "graph": "stock", "merge": "kind"}
     np.testing.assert_allclose(r.weights["w"] * gain, np.rint(r.weights["w"] * gain), atol=1e-9)
 
 

@@ -23,6 +23,9 @@ DECLARATION = Declaration(
         Setting("graph", "str", "stock", ("stock", "cpu-custom"),
                 "stock: lava-nc's stock processes (what a Loihi 2 bundle builds); cpu-custom: custom "
                 "Python-only processes, CPU only"),
+        Setting("merge", "str", "kind", ("kind", "none"),
+                "kind: populations of one kind share one LIF process, and projections that then share their ends "
+                "one connection process (docs/backends.md); none: a process per population and per projection"),
         Setting("max_batch", "int", 64, help="parallel trial copies per graph"),
         Setting("seed", "int", 0, help="fixed-point learning's random numbers (the rule's rng_seed)"),
         Setting("quantised", "object", None, help="precision fixed: a rankorder.fixed_point.quantise result",

@@ -92,7 +92,9 @@ class _Component:
         from lava.proc.io.extractor import Extractor
         from lava.proc.io.injector import Injector
         from lava.proc.lif.process import LIF, LIFRefractory, LIFReset
+        from lava.proc.sparse.process import DelaySparse, Sparse
         from lava.utils.weightutils import SignMode
+        from scipy import sparse
 
         fixed = spec["precision"] == "fixed"
         B = copies
@@ -130,7 +132,11 @@ class _Component:
         for pr in spec["projections"]:
             if pr["post"] not in pops:
                 continue
-            w = np.asarray(pr["weights"], dtype=np.int32 if fixed else float)  # (post, pre)
+            dtype = np.int32 if fixed else float
+            stored = pr.get("process") in ("Sparse", "DelaySparse") and pr["name"] not in learning
+            w = pr["weights"]  # (post, pre)
+            w = (sparse.csr_matrix(w, dtype=dtype) if stored else
+                 np.asarray(w.toarray() if sparse.issparse(w) else w, dtype=dtype))
             kw = dict(weight_exp=pr["weight_exp"], num_weight_bits=8) if fixed else {}
             if pr["name"] in learning:
                 if B != 1:
@@ -142,6 +148,16 @@ class _Component:
                 c = LearningDense(weights=w, learning_rule=rule, sign_mode=SignMode.EXCITATORY, name=pr["name"],
                                   **kw)
                 self.lif[pr["post"]].s_out.connect(c.s_in_bap)
+            elif stored:
+                if B > 1:
+                    w = sparse.kron(sparse.identity(B, dtype=w.dtype), w, format="csr")
+                w.eliminate_zeros()
+                if pr["delay"] == 1:
+                    c = Sparse(weights=w, name=pr["name"], **kw)
+                else:
+                    delays = w.copy()
+                    delays.data = np.full(w.nnz, pr["delay"] - 1, dtype=int)
+                    c = DelaySparse(weights=w, delays=delays, max_delay=pr["delay"] - 1, name=pr["name"], **kw)
             else:
                 if B > 1:
                     w = np.kron(np.eye(B, dtype=w.dtype), w)

@@ -28,8 +28,12 @@ from rankorder.model import Network
 MAX_BATCH = DECLARATION.setting("max_batch").default
 
 
+def _dense(w) -> np.ndarray:
+    return w.toarray().astype(float) if hasattr(w, "toarray") else np.array(w, float)
+
+
 def _stop_all(graphs: dict) -> None:
-    for g in graphs.values():
+    for g, _ in graphs.values():
         try:
             g.stop()
         except Exception:  # noqa: BLE001 - best effort at interpreter exit
@@ -41,29 +45,32 @@ class CompiledLava(Compiled):
     backend = "lava"
 
     def __init__(self, network: Network, precision: str = "floating", max_batch: int = MAX_BATCH, seed: int = 0,
-                 quantised=None):
+                 quantised=None, merge: str = "kind"):
         DECLARATION.setting("precision").check("lava", precision)
         S.check(network, precision)
         self.network = network
         self.precision = precision
-        self.settings = {"precision": precision, "graph": "stock"}
+        DECLARATION.setting("merge").check("lava", merge)
+        self.settings = {"precision": precision, "graph": "stock", "merge": merge}
+        self.merge = merge == "kind"
         self.max_batch = int(max_batch)
         self.seed = int(seed)
         if precision == "fixed":
             from rankorder.fixed_point.quantise import quantise
 
             self.quantised = quantised or quantise(network)
-            self.spec = S.fixed_spec(network, self.quantised, self.seed)
+            self.spec = S.fixed_spec(network, self.quantised, self.seed, lists=False)
         else:
             self.quantised = None
-            self.spec = S.float_spec(network)
+            self.spec = S.float_spec(network, lists=False)
         # plastic weights, (post, pre), in Lava units; the model's view is .weights
         proj = {e["name"]: e for e in self.spec["projections"]}
-        self._w = {p.name: np.asarray(proj[p.name]["weights"], float) for p in network.plastic}
+        self._w = {p.name: _dense(proj[p.name]["weights"]) for p in network.plastic}
         self._w_max = {p.name: proj[p.name]["learning"]["w_max"] for p in network.plastic}
         self._version = {name: 0 for name in self._w}
         self._graphs: dict = {}
         self._held: dict = {}  # graph key -> {projection: weight version it holds}
+        self._entries: dict = {}  # graph key -> {entry: its (post, pre) weights on the host}
         self._finalizer = weakref.finalize(self, _stop_all, self._graphs)
 
     # weights ----------------------------------------------------------------------------------------------
@@ -82,29 +89,41 @@ class CompiledLava(Compiled):
 
     # graphs -----------------------------------------------------------------------------------------------
     def graph(self, copies: int, learning: frozenset):
-        """The graph for ``copies`` copies with ``learning`` on, holding the current weights."""
+        """(graph, layout) for ``copies`` copies with ``learning`` on, holding the current weights."""
+        from rankorder.backends.lava import merge as M
         from rankorder.backends.lava.graph import Graph
 
         key = (copies, learning)
         if key not in self._graphs:
             spec = dict(self.spec, projections=[dict(e, weights=self._w[e["name"]]) if e["name"] in self._w else e
                                                 for e in self.spec["projections"]])
-            self._graphs[key] = Graph(spec, copies=copies, learning=learning)
+            if self.merge:
+                spec, layout, learns = M.plan(spec, learning, carried=self._w)
+            else:
+                (spec, layout), learns = M.identity(spec), learning
+            self._graphs[key] = Graph(spec, copies=copies, learning=learns), layout
+            # the host's copy of every entry that carries plastic weights
+            self._entries[key] = {e["name"]: _dense(e["weights"]) for e in spec["projections"]
+                                  if any(b[0] in self._w for b in layout.blocks[e["name"]])}
             self._held[key] = dict(self._version)
-        g, held = self._graphs[key], self._held[key]
-        for name, v in self._version.items():
-            if held[name] != v:
-                g.set_weights(name, self._w[name])
-                held[name] = v
-        return g
+        (g, layout), held = self._graphs[key], self._held[key]
+        stale = {layout.entry_of[n][0] for n, v in self._version.items() if held[n] != v}
+        for name, (entry, r0, r1, c0, c1) in layout.entry_of.items():
+            if name in self._w and entry in stale:
+                self._entries[key][entry][r0:r1, c0:c1] = self._w[name]
+        for entry in stale:
+            g.set_weights(entry, self._entries[key][entry])
+        held.update(self._version)
+        return g, layout
 
     def processes(self) -> list:
         """The Lava processes of this network's graph (one copy, learning on every plastic projection)."""
-        return self.graph(1, frozenset(self._w)).processes()
+        return self.graph(1, frozenset(self._w))[0].processes()
 
     def close(self) -> None:
         _stop_all(self._graphs)
         self._held.clear()
+        self._entries.clear()
 
     def _bias(self, name: str, b: np.ndarray):
         """(trials, size) model biases -> (Lava mantissa, exponent), flattened trial-major."""
@@ -118,14 +137,14 @@ class CompiledLava(Compiled):
         net = self.network
         on = frozenset(n for n, v in learn.items() if v)
         B = 1 if on else min(trials, self.max_batch)
-        g = self.graph(B, on)
+        g, layout = self.graph(B, on)
         history = {n: np.broadcast_to(w, (steps,) + w.shape).copy() for n, w in self.weights.items()} \
             if record_weights else None
         probe = None
         if record_weights and on:
             def probe(k):
-                for name in on:
-                    history[name][k] = self._to_model(name, g.get_weights(name))
+                for name, w in self._read(g, layout, on).items():
+                    history[name][k] = self._to_model(name, w)
         out = {p.name: np.zeros((trials, steps, p.size), dtype=bool) for p in net.populations}
         for lo in range(0, trials, B):
             hi = min(lo + B, trials)
@@ -138,13 +157,25 @@ class CompiledLava(Compiled):
                     r[hi - lo:] = False
                 stim[i.name] = r.transpose(0, 2, 1).reshape(B * i.size, steps)
             bs = {p.name: self._bias(p.name, np.asarray(biases[p.name])[idx]) for p in net.populations}
+            bs = {group: tuple(layout.join(group, {m: bs[m][j] for m, _, _ in ms}, B) for j in (0, 1))
+                  for group, ms in layout.members.items()}
             rec = g.run(steps, stim, bs, weight_probe=probe)
-            for p in net.populations:
-                block = rec[p.name].reshape(B, p.size, steps).transpose(0, 2, 1)
-                out[p.name][lo:hi] = block[: hi - lo]
-        for name in on:
-            self._learned(name, g.get_weights(name), (B, on))
+            for group in layout.members:
+                for name, block in layout.split(group, rec[group], B).items():
+                    out[name][lo:hi] = block.transpose(0, 2, 1)[: hi - lo]
+        for name, w in self._read(g, layout, on).items():
+            self._learned(name, w, (B, on))
         return {name: spikes_from_raster(r) for name, r in out.items()}, history
+
+    @staticmethod
+    def _read(g, layout, on) -> dict[str, np.ndarray]:
+        """The weights of the projections that learn in graph ``g``: projection -> (post, pre)."""
+        out = {}
+        for entry in {layout.entry_of[n][0] for n in on}:
+            w = g.get_weights(entry)
+            for name, r0, r1, c0, c1 in layout.blocks[entry]:
+                out[name] = w[r0:r1, c0:c1]
+        return out
 
     def _learned(self, name: str, w: np.ndarray, key) -> None:
         top = float(w.max(initial=0.0))
@@ -157,6 +188,8 @@ class CompiledLava(Compiled):
         self._w[name] = np.asarray(w, float)
         self._version[name] += 1
         self._held[key][name] = self._version[name]
+        entry, r0, r1, c0, c1 = self._graphs[key][1].entry_of[name]
+        self._entries[key][entry][r0:r1, c0:c1] = self._w[name]
 
 
 class LavaBackend:
@@ -173,6 +206,7 @@ class LavaBackend:
         if graph == "cpu-custom":
             from rankorder.backends.lava.custom import CompiledLava as CompiledCustom
 
+            s.pop("merge")  # one graph of custom processes
             return CompiledCustom(network, **s)
         return CompiledLava(network, **s)
 

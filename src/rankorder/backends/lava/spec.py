@@ -53,7 +53,24 @@ def _process(pr) -> str:
     return "LearningDense" if pr.plasticity is not None else "Dense" if pr.delay == 1 else "DelayDense"
 
 
-def float_spec(network: Network) -> dict:
+def _matrix(w, lists: bool, dtype=float):
+    """A projection's (pre, post) signed weights as the spec's (post, pre) matrix: nested lists (JSON), else an
+    array, or a CSR matrix where at most a tenth of a large matrix is synapses (a network's per-class blocks)."""
+    from scipy import sparse
+
+    if lists:
+        return np.asarray(w.toarray() if sparse.issparse(w) else w, dtype).T.tolist()
+    if sparse.issparse(w) or (np.size(w) >= SPARSE_MIN and np.count_nonzero(w) <= 0.1 * np.size(w)):
+        return sparse.csr_matrix(w, dtype=dtype).T.tocsr()
+    return np.asarray(w, dtype).T.copy()
+
+
+#: matrices of at least this many entries are held as CSR when mostly zero (spec and merged graph alike)
+SPARSE_MIN = 1 << 16
+
+
+def float_spec(network: Network, lists: bool = True) -> dict:
+    """``lists``: weights as nested lists (a JSON manifest); else arrays (the backend's own graphs)."""
     net = network
     pops = [_pop(p, p.du, p.dv, p.vth, np.broadcast_to(p.bias, (p.size,)), np.zeros(p.size, int))
             for p in net.populations]
@@ -61,7 +78,7 @@ def float_spec(network: Network) -> dict:
     for pr in net.projections:
         entry = {"name": pr.name, "pre": pr.pre, "post": pr.post, "process": _process(pr), "delay": pr.delay,
                  "weight_exp": 0,
-                 "weights": np.asarray(pr.signed_weights, float).T.tolist(), "learning": None}
+                 "weights": _matrix(pr.signed_weights, lists), "learning": None}
         if pr.plasticity is not None:
             s = pr.plasticity
             entry["learning"] = {"dw": FLOAT_DW, "x1_impulse": s.A_plus, "x1_tau": s.tau_plus / net.dt,
@@ -72,8 +89,8 @@ def float_spec(network: Network) -> dict:
             "populations": pops, "projections": projs}
 
 
-def fixed_spec(network: Network, q, seed: int = 0) -> dict:
-    """``q``: the network's ``Quantised`` form."""
+def fixed_spec(network: Network, q, seed: int = 0, lists: bool = True) -> dict:
+    """``q``: the network's ``Quantised`` form; ``lists`` as in ``float_spec``."""
     net = network
     pops = [_pop(p, q.pops[p.name].du, q.pops[p.name].dv, q.pops[p.name].vth, q.pops[p.name].bias,
                  q.pops[p.name].bias_exp) for p in net.populations]
@@ -82,7 +99,7 @@ def fixed_spec(network: Network, q, seed: int = 0) -> dict:
         qp = q.projs[pr.name]
         entry = {"name": pr.name, "pre": pr.pre, "post": pr.post, "process": _process(pr), "delay": pr.delay,
                  "weight_exp": qp.weight_exp,
-                 "weights": np.asarray(qp.weights, np.int64).T.tolist(), "learning": None}
+                 "weights": _matrix(qp.weights, lists, np.int64), "learning": None}
         if pr.plasticity is not None:
             r = qp.rule
             entry["learning"] = {"dw": r["dw"], "x1_impulse": r["x1_impulse"], "x1_tau": r["x1_tau"],
