@@ -115,7 +115,7 @@ def main(argv=None) -> dict:
     x = rng.random((a.train, p.contacts, a.features))
     stim, train_steps = training_stimulus(net, x)
     steps = min(a.steps, train_steps)
-    plastic = frozenset(pr.name for pr in net.plastic)
+    plastic = frozenset(pr.name for pr in net.plastic_projections)
     graphs = {}
     for label, copies, learning in (("learning", 1, plastic), ("test", a.copies, frozenset())):
         t = time.perf_counter()
