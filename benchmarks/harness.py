@@ -7,6 +7,7 @@ faster configuration than its default (tried first; the default if refused).
 
 from __future__ import annotations
 
+import json
 import resource
 import time
 
@@ -22,25 +23,43 @@ SETTINGS = {
 #: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
 TEST_LIMIT = {"pynn": 8}
 
-#: Lava runs each process of a graph (a LIF per population, a Dense per projection, a source, a recorder) in a
-#: Python process of its own: 46 MiB each, measured (scale.json, lava at C = 2, F = 3: 1,952 MiB over 42 processes)
-LAVA_MIB_PER_PROCESS = 46
+#: The stock-process Lava graph measured at C = 77, F = 64 by ``benchmarks/lava_fit.py`` (processes, PSS of the
+#: process tree, seconds per learning and per test step): the figures that decide whether a scale point is attempted
+LAVA_FIT = common.HERE / "results" / "lava_fit-77x64.json"
+#: a Lava point is attempted only if its measured rate finishes the workload within this (scale.py's --timeout)
+LAVA_BUDGET_S = 7200
 
 
 def not_attempted(name: str, parts: int) -> str | None:
-    """Why a backend cannot run a network of ``parts`` populations and projections on this machine, or None."""
-    if name != "lava":
+    """Why a backend cannot run a network of ``parts`` populations and projections on this machine, or None:
+    for Lava, the point that ``LAVA_FIT`` measured, when its measured memory or time rules it out."""
+    if name != "lava" or not LAVA_FIT.exists():
         return None
-    # the learning graph and the batched test graph, both alive at the peak, and Lava's own processes:
-    # 2 (16 + 2) + 6 = 42 at C = 2, F = 3, as measured
-    processes = 2 * (parts + 2) + 6
-    need = processes * LAVA_MIB_PER_PROCESS
-    avail = _available_mib()
-    if avail is not None and need > 0.8 * avail:
-        return (f"not attempted: its Lava graphs (learning, batched test) take about {processes} processes, "
-                f"{need / 1024:.1f} GiB "
-                f"({LAVA_MIB_PER_PROCESS} MiB each), {avail / 1024:.1f} GiB available")
-    return None
+    fit = json.loads(LAVA_FIT.read_text())
+    if parts != fit["populations"] + fit["projections"]:
+        return None
+    return lava_verdict(fit, _available_mib())
+
+
+def lava_verdict(fit: dict, avail_mib: float | None) -> str | None:
+    """The measured figures of a ``lava_fit.py`` run as a reason not to attempt its point (None: it fits)."""
+    g, w = fit["graphs"], fit["workload"]
+    mem = g["test"]["memory_after"]  # both graphs alive, as in a scale run
+    tree = mem["host_pss_mib"] + mem["workers_pss_mib"]
+    seconds = sum(fit["estimate_s"].values())
+    fits_memory = avail_mib is None or tree <= 0.8 * avail_mib
+    if seconds <= LAVA_BUDGET_S and fits_memory:
+        return None
+    memory = f"{tree / 1024:.1f} GiB for the whole tree" + (
+        "" if fits_memory else f", over 0.8 of the {avail_mib / 1024:.1f} GiB available")
+    return (f"not attempted: the merged stock graph, measured (benchmarks/lava_fit.py, load average "
+            f"{mem['load_average'][0]:.0f}): {g['learning']['processes']} Lava processes in the learning graph and "
+            f"{g['test']['processes']} in the test graph ({fit['copies']} copy), {mem['workers']} worker processes "
+            f"of {mem['worker_pss_mib_median']:.0f} MiB PSS (median; largest {mem['worker_pss_mib_max']:.0f} MiB), "
+            f"{memory}; {g['learning']['s_per_step'] * 1e3:.0f} ms per learning step and "
+            f"{g['test']['s_per_step'] * 1e3:.0f} ms per test step make the {w['learning_steps']:,} learning steps "
+            f"and {w['test_trials']} test trials of {w['test_trial_steps']:,} steps about {seconds / 3600:.1f} h"
+            + ("" if seconds <= LAVA_BUDGET_S else f", over the {LAVA_BUDGET_S} s budget of a scale point"))
 
 
 def _available_mib() -> float | None:

@@ -73,20 +73,35 @@ def test_stdp_brian2_models_give_the_reference_spikes(tmp_path):
         assert got["max_weight_difference"] < 1e-12
 
 
-def test_lava_points_beyond_the_machine_are_not_attempted(monkeypatch):
+def test_lava_points_beyond_the_machine_are_not_attempted(monkeypatch, tmp_path):
+    """A scale point is skipped for Lava only on the figures lava_fit.py measured at that point."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import harness
     import scale
 
-    monkeypatch.setattr(harness, "_available_mib", lambda: 20 * 1024.0)
     parts = {c: scale.counts(64, c)["populations_predicted"] + scale.counts(64, c)["projections_predicted"]
              for c in (2, 77)}
-    assert harness.not_attempted("lava", parts[2]) is None
+    mem = {"host_pss_mib": 900.0, "workers": 135, "workers_pss_mib": 3000.0, "worker_pss_mib_median": 12.0,
+           "worker_pss_mib_max": 700.0, "load_average": [20.0, 20.0, 20.0]}
+    fit = {"populations": 87, "projections": 498, "copies": 1, "estimate_s": {"learning": 5000.0, "test": 9000.0},
+           "workload": {"learning_steps": 66374, "test_trials": 154, "test_trial_steps": 4239},
+           "graphs": {"learning": {"processes": 66, "s_per_step": 0.075, "memory_after": mem},
+                      "test": {"processes": 66, "s_per_step": 0.02, "memory_after": mem}}}
+    assert parts[77] == 87 + 498
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(fit))
+    monkeypatch.setattr(harness, "LAVA_FIT", path)
+    monkeypatch.setattr(harness, "_available_mib", lambda: 20 * 1024.0)
+    assert harness.not_attempted("lava", parts[2]) is None  # not the measured point
     why = harness.not_attempted("lava", parts[77])
-    # two graphs of every population and projection, plus Lava's own: 1,180 for the traversal network at C = 77
-    assert why.startswith("not attempted") and f"{2 * (parts[77] + 2) + 6} processes" in why
-    assert 2 * (parts[77] + 2) + 6 == 1180
+    assert why.startswith("not attempted") and "66 Lava processes" in why and "75 ms per learning step" in why
+    assert "3.9 h" in why
     assert harness.not_attempted("numpy", parts[77]) is None
+    fit["estimate_s"] = {"learning": 3000.0, "test": 3000.0}  # within the budget and the memory: attempted
+    path.write_text(json.dumps(fit))
+    assert harness.not_attempted("lava", parts[77]) is None
+    monkeypatch.setattr(harness, "_available_mib", lambda: 4000.0)  # 3.8 GiB for the tree > 0.8 of 3.9 GiB
+    assert "over 0.8 of the 3.9 GiB available" in harness.not_attempted("lava", parts[77])
 
 
 def test_energy_scale_prices_the_network_and_every_dense_baseline(tmp_path):

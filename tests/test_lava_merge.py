@@ -60,7 +60,7 @@ def _replicated(seed: int) -> Network:
     """Three populations of one kind, each learning from one input and feeding a common one, with random
     weights, masks and delays, recurrent and inhibitory projections."""
     rng = np.random.default_rng(seed)
-    stdp = STDP(A_plus=0.05, A_minus=0.06, tau_plus=0.004, tau_minus=0.005, w_min=0.0, w_max=1.0)
+    stdp = STDP(A_plus=0.05, A_minus=0.06, tau_plus=0.004, tau_minus=0.005, w_min=0.0, w_max=4.0)
     pops = [LIF(f"a{k}", 4, du=0.5, dv=0.25, vth=1.0, bias=rng.uniform(0, 0.2, 4)) for k in range(3)]
     pops.append(LIF("b", 5, du=0.3, dv=0.5, vth=0.8))
     projs = []

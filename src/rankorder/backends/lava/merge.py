@@ -104,10 +104,11 @@ def _rows(w) -> np.ndarray:
     return np.diff(w.indptr) > 0 if sp.issparse(w) else np.any(np.asarray(w) != 0, axis=1)
 
 
-def plan(spec: dict, learning=(), sparse_min: int = SPARSE_MIN, carried=()) -> tuple[dict, Layout, frozenset]:
+def plan(spec: dict, learning=(), carried=(), sparse_min: int | None = None) -> tuple[dict, Layout, frozenset]:
     """(merged spec, layout, names of the merged entries that learn). ``learning``: the projections that learn in
     this graph; ``carried``: projections whose weights the host sets between runs (they stay Dense)."""
     learning, carried = frozenset(learning), frozenset(carried) | frozenset(learning)
+    sparse_min = SPARSE_MIN if sparse_min is None else sparse_min
     apart: set = set()
     while True:
         merged = _plan(spec, learning, sparse_min, carried, apart)
