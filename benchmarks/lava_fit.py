@@ -15,8 +15,10 @@ full workload's time at that rate (``--train``/``--test`` traversals per class).
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -96,6 +98,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--train", type=int, default=2)
     ap.add_argument("--test", type=int, default=2)
     a = ap.parse_args(argv)
+    faulthandler.register(signal.SIGUSR1)  # kill -USR1 <pid>: where the host waits
     from rankorder import backends
     from rankorder.traversal import params_of, teacher_bias, test_stimulus, training_stimulus, traversal_network
 

@@ -17,8 +17,9 @@ fewer, larger entries, and a ``Layout`` that maps them back:
   zeros), so a neuron's input is the sum of the same terms as before, and in
   fixed point each projection's row is still shifted by ``weight_exp`` alone.
   A learning connection must cover its (post, pre) rectangle whole, since
-  ``LearningDense`` updates every entry; where it would not, its populations
-  stay apart.
+  ``LearningDense`` updates every entry, and have at most ``LEARNING_POST_MAX``
+  post neurons, since Lava's learning engine holds (post, post) arrays; where
+  it would not, its populations stay apart.
 - a merged static matrix of at least ``sparse_min`` entries, at most a tenth of
   them synapses, is a stock ``Sparse`` (``DelaySparse`` with a delay); learning
   connections and those that carry plastic weights stay ``Dense``.
@@ -36,6 +37,10 @@ from rankorder.backends.lava.graph import GraphError
 #: merged static matrices of at least this many entries, at most SPARSE_DENSITY of them synapses, are Sparse
 SPARSE_MIN = 1 << 20
 SPARSE_DENSITY = 0.1
+#: largest post process of a merged learning connection: lava-nc 0.10's floating-point learning engine
+#: evaluates ``y_traces_history[ty, k].diagonal()``, a (post, post) array, every step (``LearningDense``'s worker:
+#: 95 MiB at 1,024 post neurons, 161 MiB at 2,048, 445 MiB at 4,096, killed for lack of memory at 19,712)
+LEARNING_POST_MAX = 4096
 
 
 def _sign(w) -> str:
@@ -157,7 +162,8 @@ def _plan(spec, learning, sparse_min, carried, apart):
                 r0, nr = group_of[e["post"]][1:]
                 c0, nc = group_of[e["pre"]][1:]
                 parts.append((e["name"], r0, r0 + nr, c0, c0 + nc))
-            if rule is not None and sum((r1 - r0) * (c1 - c0) for _, r0, r1, c0, c1 in parts) != shape[0] * shape[1]:
+            whole = sum((r1 - r0) * (c1 - c0) for _, r0, r1, c0, c1 in parts) == shape[0] * shape[1]
+            if rule is not None and (not whole or len(es) > 1 and shape[0] > LEARNING_POST_MAX):
                 split |= {m for g in (pre, post) for m, _, _ in members.get(g, [])}
                 continue
             w = _assemble([e["weights"] for e in es], parts, shape)
