@@ -42,23 +42,31 @@ def not_attempted(name: str, parts: int) -> str | None:
 
 
 def lava_verdict(fit: dict, avail_mib: float | None) -> str | None:
-    """The measured figures of a ``lava_fit.py`` run as a reason not to attempt its point (None: it fits)."""
+    """The measured figures of a ``lava_fit.py`` run as a reason not to attempt its point (None: it fits).
+    Where the learning graph was counted and run on fewer classes, its figures are those scaled by process count."""
     g, w = fit["graphs"], fit["workload"]
-    mem = g["test"]["memory_after"]  # both graphs alive, as in a scale run
-    tree = mem["host_pss_mib"] + mem["workers_pss_mib"]
+    test = g["test"]["memory_after"]
+    counted = fit.get("learning_graph_counted")
+    learn_procs = counted["processes"] if counted else g["learning"]["processes"]
+    learn_rate = counted["s_per_step_scaled"] if counted else g["learning"]["s_per_step"]
+    tree = test["host_pss_mib"] + test["workers_pss_mib"] + (counted["pss_mib_scaled"] if counted else 0.0)
     seconds = sum(fit["estimate_s"].values())
     fits_memory = avail_mib is None or tree <= 0.8 * avail_mib
     if seconds <= LAVA_BUDGET_S and fits_memory:
         return None
-    memory = f"{tree / 1024:.1f} GiB for the whole tree" + (
+    memory = f"{tree / 1024:.1f} GiB for both graphs" + (
         "" if fits_memory else f", over 0.8 of the {avail_mib / 1024:.1f} GiB available")
-    return (f"not attempted: the merged stock graph, measured (benchmarks/lava_fit.py, load average "
-            f"{mem['load_average'][0]:.0f}): {g['learning']['processes']} Lava processes in the learning graph and "
-            f"{g['test']['processes']} in the test graph ({fit['copies']} copy), {mem['workers']} worker processes "
-            f"of {mem['worker_pss_mib_median']:.0f} MiB PSS (median; largest {mem['worker_pss_mib_max']:.0f} MiB), "
-            f"{memory}; {g['learning']['s_per_step'] * 1e3:.0f} ms per learning step and "
-            f"{g['test']['s_per_step'] * 1e3:.0f} ms per test step make the {w['learning_steps']:,} learning steps "
-            f"and {w['test_trials']} test trials of {w['test_trial_steps']:,} steps about {seconds / 3600:.1f} h"
+    scaled = (f" (run with {g['learning'].get('classes')} class: {g['learning']['processes']} processes, "
+              f"{g['learning']['s_per_step'] * 1e3:.0f} ms per step, its LearningDense worker "
+              f"{g['learning']['memory_after']['worker_pss_mib_max']:.0f} MiB; scaled by process count)"
+              if counted else "")
+    return (f"not attempted: the stock graph, measured (benchmarks/lava_fit.py, load average "
+            f"{test['load_average'][0]:.0f}): the learning graph has {learn_procs} Lava processes{scaled}, the "
+            f"merged test graph {g['test']['processes']} ({fit['copies']} copy; {test['workers']} workers, "
+            f"{(test['host_pss_mib'] + test['workers_pss_mib']) / 1024:.1f} GiB PSS, "
+            f"{g['test']['s_per_step'] * 1e3:.0f} ms per step); {memory}; {learn_rate * 1e3:.0f} ms per learning "
+            f"step make the {w['learning_steps']:,} learning steps and the {w['test_trials']} test trials of "
+            f"{w['test_trial_steps']:,} steps about {seconds / 3600:.0f} h"
             + ("" if seconds <= LAVA_BUDGET_S else f", over the {LAVA_BUDGET_S} s budget of a scale point"))
 
 

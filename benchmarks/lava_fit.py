@@ -88,6 +88,24 @@ def timed(g, layout, compiled, steps: int, stim: dict, bias: dict, copies: int) 
     return out
 
 
+def measure(c, net, copies: int, learning: frozenset, stim: dict, bias: dict, steps: int) -> dict:
+    """Build the graph of ``copies`` copies with ``learning`` on and time ``steps`` steps of ``stim``."""
+    t = time.perf_counter()
+    g, layout = c.graph(copies, learning)
+    built = time.perf_counter() - t
+    kinds: dict[str, int] = {}
+    for q in g.processes():
+        kinds[type(q).__name__] = kinds.get(type(q).__name__, 0) + 1
+    bs = {pp.name: c._bias(pp.name, np.broadcast_to(np.asarray(bias.get(pp.name, pp.bias), float),
+                                                   (copies, pp.size))) for pp in net.populations}
+    bs = {grp: tuple(layout.join(grp, {m: bs[m][j] for m, _, _ in ms}, copies) for j in (0, 1))
+          for grp, ms in layout.members.items()}
+    entry = {"processes": sum(kinds.values()), "kinds": kinds, "graph_built_s": built}
+    entry.update(timed(g, layout, c, steps, stim, bs, copies))
+    entry["memory_after"] = memory()
+    return entry
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--features", type=int, default=64)
@@ -95,6 +113,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--steps", type=int, default=512, help="steps timed per graph (two halves)")
     ap.add_argument("--copies", type=int, default=1, help="parallel copies in the test graph")
     ap.add_argument("--merge", default="kind", choices=("kind", "none"))
+    ap.add_argument("--learning-classes", type=int, default=0,
+                    help="run the learning graph of a network with this many classes (0: --classes) and count the "
+                         "full network's learning graph without running it")
     ap.add_argument("--train", type=int, default=2)
     ap.add_argument("--test", type=int, default=2)
     a = ap.parse_args(argv)
@@ -120,38 +141,52 @@ def main(argv=None) -> dict:
     steps = min(a.steps, train_steps)
     plastic = frozenset(pr.name for pr in net.plastic_projections)
     graphs = {}
+    small = a.learning_classes and a.learning_classes != a.classes
+    if small:  # the full learning graph, counted only: its processes per kind
+        from rankorder.backends.lava import merge as M
+
+        spec, _, learns = M.plan(c.spec, plastic, carried=plastic)
+        procs = {"Injector": len(spec["inputs"]), "LIF": len(spec["populations"]),
+                 "Extractor": len(spec["populations"])}
+        for e in spec["projections"]:
+            kind = "LearningDense" if e["name"] in learns else e["process"]
+            procs[kind] = procs.get(kind, 0) + 1
+        r["learning_graph_counted"] = {"processes": sum(procs.values()), "kinds": procs}
     for label, copies, learning in (("learning", 1, plastic), ("test", a.copies, frozenset())):
-        t = time.perf_counter()
-        g, layout = c.graph(copies, learning)
-        built = time.perf_counter() - t
-        procs = g.processes()
-        kinds: dict[str, int] = {}
-        for q in procs:
-            kinds[type(q).__name__] = kinds.get(type(q).__name__, 0) + 1
+        cc, nn = c, net
+        if label == "learning" and small:  # measured on a network with fewer classes
+            nn = traversal_network(a.features, a.learning_classes)
+            cc = backends.get("lava").compile(nn, merge=a.merge)
+            learning = frozenset(pr.name for pr in nn.plastic_projections)
         if label == "learning":
-            bias = teacher_bias(net, 0)
+            bias = teacher_bias(nn, 0)
             s = {n: v[0].T[:, :steps] for n, v in stim.items()}
         else:
             tx, trial_steps = test_stimulus(net, x[:1].repeat(copies, axis=0))
-            bias = {pp.name: np.broadcast_to(pp.bias, (copies, pp.size)) for pp in net.populations}
+            bias = {}
             s = {n: v.transpose(0, 2, 1).reshape(-1, v.shape[1])[:, :steps] for n, v in tx.items()}
-        bs = {pp.name: c._bias(pp.name, np.broadcast_to(np.asarray(bias.get(pp.name, pp.bias), float),
-                                                       (copies, pp.size))) for pp in net.populations}
-        bs = {grp: tuple(layout.join(grp, {m: bs[m][j] for m, _, _ in ms}, copies) for j in (0, 1))
-              for grp, ms in layout.members.items()}
-        entry = {"processes": len(procs), "kinds": kinds, "graph_built_s": built}
-        entry.update(timed(g, layout, c, steps, s, bs, copies))
-        entry["memory_after"] = memory()
-        graphs[label] = entry
-        print(f"lava_fit {label}: {entry['processes']} processes, {entry['s_per_step'] * 1e3:.1f} ms/step, "
-              f"workers PSS {entry['memory_after']['workers_pss_mib']:.0f} MiB", file=sys.stderr)
+        graphs[label] = measure(cc, nn, copies, learning, s, bias, steps)
+        if cc is not c:
+            graphs[label]["classes"] = a.learning_classes
+            cc.close()
+        print(f"lava_fit {label}: {graphs[label]['processes']} processes, "
+              f"{graphs[label]['s_per_step'] * 1e3:.1f} ms/step, "
+              f"workers PSS {graphs[label]['memory_after']['workers_pss_mib']:.0f} MiB", file=sys.stderr)
     r["graphs"] = graphs
     r["steps_timed"] = steps
     learn_steps = a.classes * train_steps
     test_trials = a.classes * a.test
     r["workload"] = {"learning_steps": learn_steps, "test_trials": test_trials, "test_trial_steps": trial_steps,
                      "test_rounds": -(-test_trials // a.copies)}
-    r["estimate_s"] = {"learning": learn_steps * graphs["learning"]["s_per_step"],
+    learn_rate = graphs["learning"]["s_per_step"]
+    if small:  # a Lava step costs about as many times more as the graph has processes (2 cores)
+        counted = r["learning_graph_counted"]
+        mem = graphs["learning"]["memory_after"]
+        counted["s_per_step_scaled"] = learn_rate = learn_rate * counted["processes"] / graphs["learning"]["processes"]
+        n_learn = counted["kinds"].get("LearningDense", 0)
+        counted["pss_mib_scaled"] = (n_learn * mem["worker_pss_mib_max"]
+                                     + (counted["processes"] - n_learn) * mem["worker_pss_mib_median"])
+    r["estimate_s"] = {"learning": learn_steps * learn_rate,
                        "test": r["workload"]["test_rounds"] * trial_steps * graphs["test"]["s_per_step"]}
     c.close()
     r["end_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())

@@ -95,7 +95,7 @@ def test_lava_points_beyond_the_machine_are_not_attempted(monkeypatch, tmp_path)
     assert harness.not_attempted("lava", parts[2]) is None  # not the measured point
     why = harness.not_attempted("lava", parts[77])
     assert why.startswith("not attempted") and "66 Lava processes" in why and "75 ms per learning step" in why
-    assert "3.9 h" in why
+    assert "about 4 h" in why
     assert harness.not_attempted("numpy", parts[77]) is None
     fit["estimate_s"] = {"learning": 3000.0, "test": 3000.0}  # within the budget and the memory: attempted
     path.write_text(json.dumps(fit))
