@@ -36,6 +36,7 @@ def _kinds(compiled):
     return [type(p).__name__ for p in compiled.processes()]
 
 
+@pytest.mark.slow
 def test_traversal_network_merged_equals_unmerged(compile_lava):
     """Train 3 classes, test 6 trials in batches of 4: the 3 detector banks share one LIF."""
     net = traversal_network(3, 3, levels=4)
@@ -77,7 +78,7 @@ def _replicated(seed: int) -> Network:
 
 
 @pytest.mark.parametrize("sparse_min", [None, 0])
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_random_plastic_network_merged_equals_unmerged(seed, sparse_min, monkeypatch, compile_lava):
     """Learning runs then a batched test run; ``sparse_min`` 0 makes every merged static matrix a Sparse."""
     from rankorder.backends.lava import merge

@@ -10,8 +10,9 @@ The graph is described by a plain, JSON-able ``spec``::
      "inputs": [{"name", "size"}],
      "populations": [{"name", "size", "process": "LIF" | "LIFReset" | "LIFRefractory", "du", "dv", "vth",
                       "bias_mant": [...], "bias_exp": [...], "reset_interval", "reset_offset", "refractory"}],
-     "projections": [{"name", "pre", "post", "process": "Dense" | "DelayDense" | "LearningDense", "delay",
-                      "weight_exp", "weights": [[...]] (post, pre), signed,
+     "projections": [{"name", "pre", "post", "process": "Dense" | "DelayDense" | "LearningDense" | "Sparse" |
+                      "DelaySparse", "delay", "weight_exp", "weights": [[...]] (post, pre), signed (or an
+                      array, or a scipy CSR matrix),
                       "learning": None | {"dw", "x1_impulse", "x1_tau", "y1_impulse", "y1_tau", "rng_seed"}}]}
 
 in the units of the selected process models (floating: the model's values;
@@ -19,7 +20,8 @@ fixed: Lava's integers). Processes (docs/backends.md has the full table):
 
 - input: ``lava.proc.io.injector.Injector`` (the host sends each step's spikes);
 - population: ``LIF``, ``LIFReset`` (reset_interval > 0) or ``LIFRefractory``;
-- projection: ``Dense`` (delay 1), ``DelayDense`` (delay d > 1: ``delays = d - 1``),
+- projection: ``Dense`` (delay 1), ``DelayDense`` (delay d > 1: ``delays = d - 1``), or where the spec
+  says so ``lava.proc.sparse``'s ``Sparse`` / ``DelaySparse`` (static, CSR weights),
   ``LearningDense`` with a ``Loihi2FLearningRule`` and ``sign_mode=EXCITATORY``
   where learning is on (post spikes on ``s_in_bap``);
 - output: ``lava.proc.io.extractor.Extractor`` per population.
