@@ -72,7 +72,7 @@ def _available_mib() -> float:
     return 0.0
 
 
-def timed(g, layout, compiled, steps: int, stim: dict, bias: dict, copies: int) -> dict:
+def timed(g, steps: int, stim: dict, bias: dict) -> dict:
     """Run ``steps`` steps in two halves; the second half's seconds per step (the first starts the runtime)."""
     half = steps // 2
     out = {}
@@ -101,7 +101,7 @@ def measure(c, net, copies: int, learning: frozenset, stim: dict, bias: dict, st
     bs = {grp: tuple(layout.join(grp, {m: bs[m][j] for m, _, _ in ms}, copies) for j in (0, 1))
           for grp, ms in layout.members.items()}
     entry = {"processes": sum(kinds.values()), "kinds": kinds, "graph_built_s": built}
-    entry.update(timed(g, layout, c, steps, stim, bs, copies))
+    entry.update(timed(g, steps, stim, bs))
     entry["memory_after"] = memory()
     return entry
 

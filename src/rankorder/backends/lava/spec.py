@@ -60,13 +60,14 @@ def _matrix(w, lists: bool, dtype=float):
 
     if lists:
         return np.asarray(w.toarray() if sparse.issparse(w) else w, dtype).T.tolist()
-    if sparse.issparse(w) or (np.size(w) >= SPARSE_MIN and np.count_nonzero(w) <= 0.1 * np.size(w)):
+    if sparse.issparse(w) or (np.size(w) >= CSR_MIN and np.count_nonzero(w) <= 0.1 * np.size(w)):
         return sparse.csr_matrix(w, dtype=dtype).T.tocsr()
     return np.asarray(w, dtype).T.copy()
 
 
-#: matrices of at least this many entries are held as CSR when mostly zero (spec and merged graph alike)
-SPARSE_MIN = 1 << 16
+#: a projection's matrix of at least this many entries is held as CSR when mostly zero (host memory only; which
+#: process runs it is ``merge.py``'s choice)
+CSR_MIN = 1 << 16
 
 
 def float_spec(network: Network, lists: bool = True) -> dict:
