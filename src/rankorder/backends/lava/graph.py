@@ -10,8 +10,9 @@ The graph is described by a plain, JSON-able ``spec``::
      "inputs": [{"name", "size"}],
      "populations": [{"name", "size", "process": "LIF" | "LIFReset" | "LIFRefractory", "du", "dv", "vth",
                       "bias_mant": [...], "bias_exp": [...], "reset_interval", "reset_offset", "refractory"}],
-     "projections": [{"name", "pre", "post", "process": "Dense" | "DelayDense" | "LearningDense", "delay",
-                      "weight_exp", "weights": [[...]] (post, pre), signed,
+     "projections": [{"name", "pre", "post", "process": "Dense" | "DelayDense" | "LearningDense" | "Sparse" |
+                      "DelaySparse", "delay", "weight_exp", "weights": [[...]] (post, pre), signed (or an
+                      array, or a scipy CSR matrix),
                       "learning": None | {"dw", "x1_impulse", "x1_tau", "y1_impulse", "y1_tau", "rng_seed"}}]}
 
 in the units of the selected process models (floating: the model's values;
@@ -19,7 +20,8 @@ fixed: Lava's integers). Processes (docs/backends.md has the full table):
 
 - input: ``lava.proc.io.injector.Injector`` (the host sends each step's spikes);
 - population: ``LIF``, ``LIFReset`` (reset_interval > 0) or ``LIFRefractory``;
-- projection: ``Dense`` (delay 1), ``DelayDense`` (delay d > 1: ``delays = d - 1``),
+- projection: ``Dense`` (delay 1), ``DelayDense`` (delay d > 1: ``delays = d - 1``), or where the spec
+  says so ``lava.proc.sparse``'s ``Sparse`` / ``DelaySparse`` (static, CSR weights),
   ``LearningDense`` with a ``Loihi2FLearningRule`` and ``sign_mode=EXCITATORY``
   where learning is on (post spikes on ``s_in_bap``);
 - output: ``lava.proc.io.extractor.Extractor`` per population.
@@ -92,7 +94,9 @@ class _Component:
         from lava.proc.io.extractor import Extractor
         from lava.proc.io.injector import Injector
         from lava.proc.lif.process import LIF, LIFRefractory, LIFReset
+        from lava.proc.sparse.process import DelaySparse, Sparse
         from lava.utils.weightutils import SignMode
+        from scipy import sparse
 
         fixed = spec["precision"] == "fixed"
         B = copies
@@ -130,7 +134,11 @@ class _Component:
         for pr in spec["projections"]:
             if pr["post"] not in pops:
                 continue
-            w = np.asarray(pr["weights"], dtype=np.int32 if fixed else float)  # (post, pre)
+            dtype = np.int32 if fixed else float
+            stored = pr.get("process") in ("Sparse", "DelaySparse") and pr["name"] not in learning
+            w = pr["weights"]  # (post, pre)
+            w = (sparse.csr_matrix(w, dtype=dtype) if stored else
+                 np.asarray(w.toarray() if sparse.issparse(w) else w, dtype=dtype))
             kw = dict(weight_exp=pr["weight_exp"], num_weight_bits=8) if fixed else {}
             if pr["name"] in learning:
                 if B != 1:
@@ -142,6 +150,16 @@ class _Component:
                 c = LearningDense(weights=w, learning_rule=rule, sign_mode=SignMode.EXCITATORY, name=pr["name"],
                                   **kw)
                 self.lif[pr["post"]].s_out.connect(c.s_in_bap)
+            elif stored:
+                if B > 1:
+                    w = sparse.kron(sparse.identity(B, dtype=w.dtype), w, format="csr")
+                w.eliminate_zeros()
+                if pr["delay"] == 1:
+                    c = Sparse(weights=w, name=pr["name"], **kw)
+                else:
+                    delays = w.copy()
+                    delays.data = np.full(w.nnz, pr["delay"] - 1, dtype=int)
+                    c = DelaySparse(weights=w, delays=delays, max_delay=pr["delay"] - 1, name=pr["name"], **kw)
             else:
                 if B > 1:
                     w = np.kron(np.eye(B, dtype=w.dtype), w)
