@@ -1,6 +1,17 @@
 """What the pynn backend declares: its settings, constructs and conformance rows (NEST and Brian2)."""
 
+import os
+
 from rankorder.backends.declaration import Configuration, Declaration, Deviation, Setting
+
+
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity), the default of ``threads``."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity call on this platform
+        return os.cpu_count() or 1
+
 
 #: PyNN (IF_curr_exp, SpikePairRule) on a dt grid (docs/backends.md). Spikes per neuron within 1, first
 #: spikes within 1 step, plus one step per layer beyond the first (``lag_per_layer``): each PyNN neuron
@@ -24,7 +35,9 @@ EXACT_ONE_LAYER = Deviation("exact", "one population fed by inputs only: the rep
 
 DECLARATION = Declaration(
     name="pynn",
-    settings=(Setting("simulator", "str", "nest", ("nest", "brian2"), "PyNN's simulator: pyNN.nest or pyNN.brian2"),),
+    settings=(Setting("simulator", "str", "nest", ("nest", "brian2"), "PyNN's simulator: pyNN.nest or pyNN.brian2"),
+              Setting("threads", "int", cores(), help="NEST's local_num_threads (>= 1; default: the cores this "
+                      "process may use); pyNN.brian2 runs one")),
     constructs={"LIF": "IF_curr_exp (translation.py)", "periodic reset": "V cleared on schedule (NEST: du = 1 "
                 "or dv = 1 only)", "refractory period": "tau_refrac", "delays": "yes", "inhibitory projections":
                 "receptor_type inhibitory", "explicit masks": "FromListConnector", "STDP": "STDPMechanism("

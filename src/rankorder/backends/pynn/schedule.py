@@ -31,16 +31,18 @@ def timeline(network: Network, steps: int, trials: int, learn: dict[str, bool], 
     return window, gap, total, flush_at
 
 
-def schedule(network: Network, steps: int, trials: int, window: int, gap: int) -> dict[int, list[tuple[str, str]]]:
-    """Grid step n -> [(population, 'zero' | 'silence')], applied to the state at time n dt."""
+def schedule(network: Network, steps: int, trials: int, window: int, gap: int,
+             continued: bool = False) -> dict[int, list[tuple[str, str]]]:
+    """Grid step n -> [(population, 'zero' | 'silence')], applied to the state at time n dt. ``continued``: the
+    network has run before and runs again after, so the first trial is cleared too and the last one silenced."""
     events: dict[int, list[tuple[str, str]]] = {}
     silence_at = steps + T0 + 1 + (gap - 4) // 2  # after in-flight spikes of the last steps have landed
     for b in range(trials):
         o = b * window
         for p in network.populations:
-            if b > 0:
+            if b > 0 or continued:
                 events.setdefault(o + T0, []).append((p.name, "zero"))
-            if trials > 1 and b < trials - 1:
+            if continued or trials > 1 and b < trials - 1:
                 events.setdefault(o + silence_at, []).append((p.name, "silence"))
             if p.reset_interval:
                 for k in range(p.reset_offset or p.reset_interval, steps, p.reset_interval):

@@ -34,12 +34,15 @@ from rankorder.backends.base import HeldWeights, spikes_from_raster
 from rankorder.backends.pynn import translation as tr
 from rankorder.backends.pynn.capabilities import refusal, run_refusal
 from rankorder.backends.pynn.declared import DECLARATION
-from rankorder.backends.pynn.nest_connector import array_connector, nest_weights, set_voltage
+from rankorder.backends.pynn.nest_connector import array_connector, nest_weights
+from rankorder.backends.pynn.nest_network import NestNetwork, advance
 from rankorder.backends.pynn.schedule import SILENT_V, T0, schedule, timeline
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network
 
 SIMULATORS = {"nest": "nest", "brian2": "brian2"}  # --simulator -> package needed
+#: NEST has one kernel per process: the compiled network whose network it holds (another one's setup clears it)
+KERNEL = {"owner": None}
 #: Appended to PyNN-Brian2's post pathway: its pre pathway runs first in a step, so a pre and a post event at
 #: a synapse in the same step give +A_plus only; the reference (traces before weights) gives
 #: A_plus - A_minus. ``lastupdate == t`` there means the pre pathway ran for this synapse in this step.
@@ -88,15 +91,21 @@ def _import(simulator: str):
 class CompiledPyNN(HeldWeights):
     backend = "pynn"
 
-    def __init__(self, network: Network, simulator: str):
+    def __init__(self, network: Network, simulator: str, threads: int):
         self.network = network
         self.simulator = simulator
-        self.settings = {"simulator": simulator}
+        self.threads = threads if simulator == "nest" else 1
+        self.settings = {"simulator": simulator, "threads": self.threads}
         self.sim = _import(simulator)
         self.dt_ms = network.dt * 1e3
         self.cells = {p.name: tr.cell(p, self.dt_ms) for p in network.populations}
         self._w = {p.name: np.array(p.weights, float) for p in network.plastic}
         self._check()
+        # NEST keeps its network from run to run unless a population's current never decays (du = 0): NEST
+        # cannot clear it, so such a network is built again for every run (nest_network.py)
+        self._kept = simulator == "nest" and all(p.du > 0.0 or self.cells[p.name].swapped
+                                                 for p in network.populations)
+        self._nest: NestNetwork | None = None
 
     def _check(self) -> None:
         why = refusal(self.network, self.simulator)
@@ -114,63 +123,36 @@ class CompiledPyNN(HeldWeights):
         why = run_refusal(net, self.simulator, trials, biases)
         if why:
             raise RankorderError(f"backend 'pynn': {why}")
+        if self._kept:
+            if self._nest is None or KERNEL["owner"] is not self:  # first run, or the kernel was set up since
+                self._nest = NestNetwork(self)
+            spikes = {name: spikes_from_raster(r) for name, r in rasters.items()}
+            spikes.update(self._nest.run(steps, rasters, trials, learn, biases))
+            return spikes
         window, gap, total, flush_at = timeline(net, steps, trials, learn, self.simulator)
 
-        from pyNN.parameters import Sequence
-
         self._setup()
-        pops = {}
-        for p in net.populations:
-            c = self.cells[p.name]
-            pp = sim.Population(p.size, sim.IF_curr_exp(**c.params(biases[p.name][0])), label=p.name)
-            pp.initialize(v=0.0)
-            pp.record("spikes")
-            pops[p.name] = pp
+        pops = {p.name: self._population(p, biases[p.name][0]) for p in net.populations}
         for inp in net.inputs:
-            r = rasters[inp.name]
-            b, k, i = np.nonzero(r)
-            times = (b * window + k + T0) * dt
-            # pyNN.brian2 cannot build a one-neuron SpikeSourceArray: pad with a silent one
-            size = max(inp.size, 2) if self.simulator == "brian2" else inp.size
-            trains = np.empty(size, dtype=object)
-            for n in range(size):
-                trains[n] = Sequence(np.sort(times[i == n]))
-            pops[inp.name] = sim.Population(size, sim.SpikeSourceArray(spike_times=trains), label=inp.name)
+            pops[inp.name] = self._input(inp, self._spike_trains(inp, rasters[inp.name], window, 0))
         projs, parrots = {}, {}
         inputs = {i.name for i in net.inputs}
         for pr in net.projections:
-            c = self.cells[pr.post]
-            w = self._w.get(pr.name, pr.weights)
-            ii, jj = np.nonzero(pr.mask)
-            if ii.size == 0:  # no synapse (an explicit mask drawn empty): nothing to build (pyNN.brian2 refuses it)
-                continue
-            sign = 1.0 if pr.sign == "excitatory" else -1.0  # PyNN: current-based inhibitory weights are negative
-            conn = np.column_stack([ii, jj, sign * tr.pynn_weight(w[ii, jj], c), np.full(ii.size, pr.delay * dt)])
-            receptor = "excitatory" if pr.sign == "excitatory" else "inhibitory"
-            if pr.plasticity is not None and learn[pr.name]:
-                s = tr.stdp_params(pr.plasticity, c.w_scale)
-                syn = sim.STDPMechanism(
-                    timing_dependence=sim.SpikePairRule(tau_plus=s["tau_plus"], tau_minus=s["tau_minus"],
-                                                        A_plus=s["A_plus"], A_minus=s["A_minus"]),
-                    weight_dependence=sim.AdditiveWeightDependence(w_min=s["w_min"], w_max=s["w_max"]),
-                    weight=0.0, delay=pr.delay * dt,
-                    dendritic_delay_fraction=1.0 if self.simulator == "nest" else 0.0)
-            else:
-                syn = sim.StaticSynapse(weight=0.0, delay=pr.delay * dt)
-            source = pops[pr.pre]
             plastic_on = pr.plasticity is not None and learn[pr.name]
+            source = pops[pr.pre]
             shift = pr.delay + (1 if pr.pre in inputs else 0)  # steps NEST's pairing is off by (see _parrots)
             if plastic_on and self.simulator == "nest":  # one parrot population per (pre, shift), shared
                 if (pr.pre, shift) not in parrots:
                     parrots[pr.pre, shift] = self._parrots(pops[pr.pre], shift, flush_at)
                 source = parrots[pr.pre, shift]
-            connector = array_connector() if self.simulator == "nest" else sim.FromListConnector
-            projs[pr.name] = sim.Projection(source, pops[pr.post], connector(conn, column_names=["weight", "delay"]),
-                                            syn, receptor_type=receptor, label=pr.name)
+            proj = self._projection(pr, source, pops[pr.post], self._w.get(pr.name, pr.weights), plastic_on)
+            if proj is None:
+                continue
+            projs[pr.name] = proj
             if plastic_on and self.simulator == "brian2":
                 import brian2
 
-                for row in projs[pr.name]._brian2_synapses.values():
+                for row in proj._brian2_synapses.values():
                     for syn_obj in row.values():
                         syn_obj.post.delay = (pr.delay - (1 if pr.pre in inputs else 0)) * dt * brian2.ms
                         syn_obj.post.code += COINCIDENT_PAIR
@@ -181,6 +163,66 @@ class CompiledPyNN(HeldWeights):
         fired = {}
         for p in net.populations:
             spikes[p.name], fired[p.name] = self._spikes(pops[p.name], p.size, steps, trials, window)
+        self._read_weights(projs, learn, fired)
+        self._end()
+        return spikes
+
+    def set_weights(self, weights) -> None:
+        super().set_weights(weights)
+        if self._nest is not None:
+            self._nest.weights_set(list(weights))
+
+    # pieces -------------------------------------------------------------------------------------------
+    def _population(self, p, bias):
+        sim = self.sim
+        pp = sim.Population(p.size, sim.IF_curr_exp(**self.cells[p.name].params(bias)), label=p.name)
+        pp.initialize(v=0.0)
+        pp.record("spikes")
+        return pp
+
+    def _spike_trains(self, inp, raster, window: int, offset: int) -> np.ndarray:
+        """One input's spike times (ms) per neuron: trial b's step k at ``(offset + b window + k + T0) dt``."""
+        from pyNN.parameters import Sequence
+
+        b, k, i = np.nonzero(raster)
+        times = (offset + b * window + k + T0) * self.dt_ms
+        # pyNN.brian2 cannot build a one-neuron SpikeSourceArray: pad with a silent one
+        size = max(inp.size, 2) if self.simulator == "brian2" else inp.size
+        trains = np.empty(size, dtype=object)
+        for n in range(size):
+            trains[n] = Sequence(np.sort(times[i == n]))
+        return trains
+
+    def _input(self, inp, trains):
+        return self.sim.Population(len(trains), self.sim.SpikeSourceArray(spike_times=trains), label=inp.name)
+
+    def _projection(self, pr, source, post, w, plastic: bool):
+        """``pr`` from ``source`` onto ``post`` at model weights ``w``, static or (``plastic``) with STDP;
+        None when its mask is empty (pyNN.brian2 refuses a projection without connections)."""
+        sim, dt = self.sim, self.dt_ms
+        c = self.cells[pr.post]
+        ii, jj = np.nonzero(pr.mask)
+        if ii.size == 0:
+            return None
+        sign = 1.0 if pr.sign == "excitatory" else -1.0  # PyNN: current-based inhibitory weights are negative
+        conn = np.column_stack([ii, jj, sign * tr.pynn_weight(w[ii, jj], c), np.full(ii.size, pr.delay * dt)])
+        if plastic:
+            s = tr.stdp_params(pr.plasticity, c.w_scale)
+            syn = sim.STDPMechanism(
+                timing_dependence=sim.SpikePairRule(tau_plus=s["tau_plus"], tau_minus=s["tau_minus"],
+                                                    A_plus=s["A_plus"], A_minus=s["A_minus"]),
+                weight_dependence=sim.AdditiveWeightDependence(w_min=s["w_min"], w_max=s["w_max"]),
+                weight=0.0, delay=pr.delay * dt, dendritic_delay_fraction=1.0 if self.simulator == "nest" else 0.0)
+        else:
+            syn = sim.StaticSynapse(weight=0.0, delay=pr.delay * dt)
+        connector = array_connector() if self.simulator == "nest" else sim.FromListConnector
+        return sim.Projection(source, post, connector(conn, column_names=["weight", "delay"]), syn,
+                              receptor_type="excitatory" if pr.sign == "excitatory" else "inhibitory",
+                              label=pr.name)
+
+    def _read_weights(self, projs, learn, fired) -> None:
+        """The learned weights of this run's plastic projections into ``self._w``."""
+        net = self.network
         for name, on in learn.items():
             pr = net.projection(name)
             # pair STDP from rest changes no weight of a projection whose post population never fired
@@ -191,19 +233,17 @@ class CompiledPyNN(HeldWeights):
                     w = np.asarray(projs[name].get("weight", format="array", gather=True), float)
                 w = tr.model_weight(np.nan_to_num(w[: pr.shape[0], : pr.shape[1]], nan=0.0), self.cells[pr.post])
                 self._w[name] = np.clip(w, pr.plasticity.w_min, pr.plasticity.w_max) * pr.mask
-        self._end()
-        return spikes
 
-    # pieces -------------------------------------------------------------------------------------------
     def _setup(self) -> None:
         sim, dt = self.sim, self.dt_ms
         # the longest delay used is a projection's + 1 (a plastic one's parrot relay): NEST sizes every neuron's
         # input ring buffers by max_delay, so a generous bound costs memory and time per neuron
         longest = (max((pr.delay for pr in self.network.projections), default=1) + 2) * dt
         if self.simulator == "nest":
+            KERNEL["owner"] = self
             with contextlib.redirect_stdout(io.StringIO()):
                 sim.setup(timestep=dt, min_delay=dt, max_delay=max(longest, 10 * dt), verbosity="error",
-                          spike_precision="on_grid")
+                          spike_precision="on_grid", threads=self.threads)
         else:
             import brian2
 
@@ -239,37 +279,9 @@ class CompiledPyNN(HeldWeights):
         sim, dt = self.sim, self.dt_ms
 
         if self.simulator == "nest":
-            import nest
-
-            groups: dict[tuple, object] = {}
-
-            def nodes(names):  # one NodeCollection per set of populations, built once
-                key = tuple(sorted(names))
-                if key not in groups:
-                    nc = pops[key[0]].node_collection
-                    for name in key[1:]:
-                        nc = nc + pops[name].node_collection
-                    groups[key] = nc
-                return groups[key]
-
             with contextlib.redirect_stdout(io.StringIO()):
                 sim.run(dt)  # PyNN's first run connects recorders and runs one min_delay more: kernel at 2 dt
-                now = 2
-                # later steps go to NEST directly (PyNN's run_until asks the kernel its status several times a
-                # call), as Run calls between one Prepare and Cleanup: Simulate would prepare every time
-                nest.Prepare()
-                for n in sorted(events):
-                    if n > now:
-                        nest.Run((n - now) * dt)
-                        now = n
-                    for what, v in (("zero", 0.0), ("silence", SILENT_V)):
-                        names = [name for name, w in events[n] if w == what]
-                        if names:
-                            set_voltage(nodes(names), v)
-                end = int(round(t_stop / dt))
-                if end > now:
-                    nest.Run((end - now) * dt)
-                nest.Cleanup()
+                advance(pops, events, 2, int(round(t_stop / dt)), dt)
         else:
             import brian2
 
@@ -291,9 +303,11 @@ class CompiledPyNN(HeldWeights):
             b2sim.state.network.add(brian2.NetworkOperation(op, when="start", clock=b2sim.state.network.clock))
             sim.run_until(t_stop)
 
-    def _spikes(self, pop, size: int, steps: int, trials: int, window: int) -> tuple[np.ndarray, int]:
-        """The population's spikes inside the trials' windows, and how many it fired in the whole simulation."""
-        trains = pop.get_data("spikes", gather=True).segments[0].spiketrains
+    def _spikes(self, pop, size: int, steps: int, trials: int, window: int, offset: int = 0,
+                clear: bool = False) -> tuple[np.ndarray, int]:
+        """The population's spikes inside the trials' windows (trial 0 starting at step ``offset``), and how many
+        it fired since they were last read (``clear``: read and forget, for a network that runs again)."""
+        trains = pop.get_data("spikes", gather=True, clear=clear).segments[0].spiketrains
         if self.simulator == "nest":  # pyNN.nest gives all spikes as one (cell ids, times) pair: no per-cell objects
             ids, times = trains.multiplexed
             index = np.asarray(pop.id_to_index(ids) if len(ids) else [], dtype=np.int64).reshape(-1)
@@ -301,7 +315,7 @@ class CompiledPyNN(HeldWeights):
         else:
             index = np.concatenate([np.full(len(st), int(st.annotations["source_index"])) for st in trains] + [[]])
             times = np.concatenate([np.asarray(st.rescale("ms").magnitude) for st in trains] + [[]])
-        n = np.rint(times / self.dt_ms).astype(np.int64) - T0 - 1
+        n = np.rint(times / self.dt_ms).astype(np.int64) - offset - T0 - 1
         b, k = np.divmod(n, window)
         keep = (k >= 0) & (k < steps) & (b >= 0) & (b < trials)
         out = np.column_stack([b[keep], k[keep], index[keep]]).astype(np.int64)
@@ -317,7 +331,10 @@ class PyNNBackend:
     refusal = staticmethod(refusal)
 
     def compile(self, network: Network, **settings) -> CompiledPyNN:
-        return CompiledPyNN(network, DECLARATION.check(settings)["simulator"])
+        s = DECLARATION.check(settings)
+        if s["threads"] < 1:
+            raise RankorderError(f"backend 'pynn': threads must be >= 1, got {s['threads']}")
+        return CompiledPyNN(network, s["simulator"], s["threads"])
 
 
 BACKEND = PyNNBackend()
