@@ -190,3 +190,55 @@ def test_bulk_connections_and_weights_read_back_equal_pynn_own_on_nest():
     np.testing.assert_allclose(fast1, own0, rtol=1e-12, equal_nan=True)
     assert spikes1 == spikes0 and len(spikes0) > 0
     assert not np.allclose(np.nan_to_num(own0)[mask], ((np.arange(ii.size) % 7 + 1) * 0.01))  # learning moved them
+
+
+def _train_test_twice(traversal_runs):
+    """Training, test, training again (the first class once more) and test again: every kind of switch."""
+    net, runs, _ = traversal_runs
+    return net, [runs[0], runs[1], runs[2], runs[0], runs[2]]
+
+
+def test_kept_nest_network_gives_what_a_network_built_for_each_run_gives(traversal_runs):
+    """One compiled network keeps its NEST network across learning and test runs (the kernel's clock runs on);
+    each run's spikes equal those of a network compiled afresh for that run from the same weights."""
+    import nest
+
+    net, seq = _train_test_twice(traversal_runs)
+    kept = _backend().compile(net, simulator="nest", threads=1)
+    got, clock = [], []
+    for r in seq:
+        got.append(kept.run(**r))
+        clock.append(nest.biological_time)
+    assert all(b > a for a, b in zip(clock, clock[1:]))  # one network: its time never went back to 0
+    weights = {name: net.projection(name).weights for name in got[0].weights}
+    for r, g in zip(seq, got):
+        fresh = _backend().compile(net, simulator="nest", threads=1)
+        fresh.set_weights(weights)
+        want = fresh.run(**r)
+        assert g.spike_set() == want.spike_set()
+        for name in want.weights:
+            np.testing.assert_allclose(g.weights[name], want.weights[name], atol=1e-6)
+        weights = want.weights
+    assert any(len(g.spikes[net.readout.population]) for g in got)
+
+
+@pytest.mark.slow
+def test_nest_threads_give_the_spikes_of_one_thread(traversal_runs):
+    """local_num_threads 2 against 1 on the same runs: the same spikes, weights within 1e-9."""
+    net, seq = _train_test_twice(traversal_runs)
+    res = {}
+    for threads in (1, 2):
+        compiled = _backend().compile(net, simulator="nest", threads=threads)
+        assert compiled.run(**seq[0]).settings["threads"] == threads
+        res[threads] = [compiled.run(**r) for r in seq[1:]]
+    for a, b in zip(res[1], res[2]):
+        assert a.spike_set() == b.spike_set()
+        for name in a.weights:
+            np.testing.assert_allclose(a.weights[name], b.weights[name], rtol=0, atol=1e-9)
+
+
+def test_threads_setting_is_checked():
+    with pytest.raises(RankorderError, match="threads must be >= 1"):
+        _backend().compile(scenarios.single_lif()[0], simulator="nest", threads=0)
+    with pytest.raises(RankorderError, match="threads must be an integer"):
+        _backend().compile(scenarios.single_lif()[0], simulator="nest", threads="two")
