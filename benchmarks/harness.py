@@ -7,6 +7,8 @@ faster configuration than its default (tried first; the default if refused).
 
 from __future__ import annotations
 
+import logging
+import os
 import resource
 import time
 
@@ -21,6 +23,9 @@ SETTINGS = {
 #: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``):
 #: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
 TEST_LIMIT = {"pynn": 8}
+
+if os.environ.get("RANKORDER_PROGRESS"):  # a long point's progress on stderr (the PyNN backend logs each trial)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
 
 #: Lava runs each process of a graph (a LIF per population, a Dense per projection, a source, a recorder) in a
 #: Python process of its own: 46 MiB each, measured (scale.json, lava at C = 2, F = 3: 1,952 MiB over 42 processes)

@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import math
+import time
 
 import numpy as np
 
@@ -34,6 +36,7 @@ from rankorder.backends.pynn import translation as tr
 from rankorder.backends.pynn.nest_connector import node_ids, set_voltage
 from rankorder.backends.pynn.schedule import SILENT_V, T0, schedule, timeline
 
+LOG = logging.getLogger(__name__)  # progress of long runs (INFO): one line per trial started
 QUIET_TAUS = 16  # tau_plus: how long the plastic path is silent before a learning run starts
 
 
@@ -55,10 +58,13 @@ def advance(pops, events: dict[int, list[tuple[str, str]]], now: int, end: int, 
         return groups[key]
 
     nest.Prepare()
+    begin, t0 = now, time.perf_counter()
     for n in sorted(events):
         if n > now:
             nest.Run((n - now) * dt)
             now = n
+        if LOG.isEnabledFor(logging.INFO) and any(w == "zero" for _, w in events[n]):
+            LOG.info("step %d of %d (%.1f s)", now - begin, end - begin, time.perf_counter() - t0)
         for what, v in (("zero", 0.0), ("silence", SILENT_V)):
             names = [name for name, w in events[n] if w == what]
             if names:
@@ -88,7 +94,7 @@ class NestNetwork:
                 if proj is not None:
                     self.static[pr.name] = proj
         self.plastic = {}  # plastic projection -> (Projection, parrots' gate connections, flush source)
-        self.state = {pr.name: {"plastic": False, "static": "none"} for pr in net.plastic}
+        self.state = {pr.name: {"plastic": False, "static": "none"} for pr in net.plastic_projections}
         self.now = 0              # the kernel's step
         self.quiet_at = 0         # the first step a learning run's trials may start at
         self.started = False
@@ -178,6 +184,7 @@ class NestNetwork:
             for name in on:
                 _gate(self.plastic[name][1], 0.0)
         self.now = start + total
+        LOG.info("run of %d x %d steps done (learning %s), kernel at step %d", trials, steps, bool(on), self.now)
         if on:
             tau = max(net.projection(name).plasticity.tau_plus for name in on)
             self.quiet_at = start + flush_at + 1 + int(math.ceil(QUIET_TAUS * tau / net.dt))

@@ -79,6 +79,9 @@ def _import(simulator: str):
     logging.getLogger("PyNN").setLevel(logging.ERROR)  # e.g. "NEST does not allow setting an initial value"
     if simulator == "nest":
         os.environ.setdefault("PYNEST_QUIET", "1")
+        # NEST's OpenMP threads wait for each other at every step (min_delay = dt): spinning there takes the
+        # core another process needs on a shared machine (measured: 6x the CPU at load 30 on 2 cores)
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
         with _quiet():
             sim = importlib.import_module("pyNN.nest")
         return sim
