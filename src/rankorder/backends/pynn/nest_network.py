@@ -17,7 +17,7 @@ population held below threshold during the gap at the end while the last spikes 
 decayed over it (a population whose current never decays, du = 0, has the network built again for every
 run instead: NEST cannot set a current). STDP: the post populations' spike histories (and their traces)
 are cleared at a learning run's start (NEST's ``clear``), and a learning run starts only once the pre
-traces of its synapses have decayed to exp(-16) (~1e-7) of a pair's step since the last spike on the
+traces of its synapses have decayed to exp(-32) (~1e-14) of a pair's step since the last spike on the
 plastic path (the flush of the previous learning run): the kernel idles until then. NEST can set a
 synapse's trace (``Kplus``), but over millions of synapses that costs more than the idle steps.
 """
@@ -37,7 +37,7 @@ from rankorder.backends.pynn.nest_connector import node_ids, set_voltage
 from rankorder.backends.pynn.schedule import SILENT_V, T0, schedule, timeline
 
 LOG = logging.getLogger(__name__)  # progress of long runs (INFO): one line per trial started
-QUIET_TAUS = 16  # tau_plus: how long the plastic path is silent before a learning run starts
+QUIET_TAUS = 32  # tau_plus: how long the plastic path is silent before a learning run starts (exp(-32) ~ 1e-14)
 
 
 def advance(pops, events: dict[int, list[tuple[str, str]]], now: int, end: int, dt: float, extra=None) -> None:
