@@ -242,3 +242,18 @@ def test_threads_setting_is_checked():
         _backend().compile(scenarios.single_lif()[0], simulator="nest", threads=0)
     with pytest.raises(RankorderError, match="threads must be an integer"):
         _backend().compile(scenarios.single_lif()[0], simulator="nest", threads="two")
+
+
+def test_layers_count_the_path_inside_a_population_onto_itself():
+    """A chain inside one population (echo stages) counts once per synapse on it; a latch (a neuron onto
+    itself) counts once more, it is silenced rather than waited out; a cycle between populations counts all."""
+    from rankorder.backends.pynn.schedule import layers as _layers
+
+    inp = SpikeInput("in", 1)
+    a, b = LIF("a", 4, du=1.0, dv=1.0, vth=0.5), LIF("b", 4, du=1.0, dv=1.0, vth=0.5)
+    feed = (Projection("i", "in", "a", "all_to_all", 1.0), Projection("ab", "a", "b", "one_to_one", 1.0))
+    chain = Projection("aa", "a", "a", "explicit", 1.0, mask=np.eye(4, k=1, dtype=bool))
+    latch = Projection("bb", "b", "b", "one_to_one", 1.0)
+    assert _layers(Network((a, b), (inp,), feed)) == 2
+    assert _layers(Network((a, b), (inp,), feed + (chain,))) == 2 + 3
+    assert _layers(Network((a, b), (inp,), feed + (chain, latch))) == 2 + 3 + 2

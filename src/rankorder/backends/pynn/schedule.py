@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from rankorder.model import Network
 
 SILENT_V = -1e9  # mV: held there during the inter-trial gap
@@ -51,14 +53,41 @@ def schedule(network: Network, steps: int, trials: int, window: int, gap: int,
 
 
 def layers(net: Network) -> int:
-    """Populations on the longest path from an input (each lags one step more on PyNN): the population count
-    if the projections between populations form a cycle."""
+    """Populations on the longest path from an input (each lags one step more on PyNN), a population with a
+    projection onto itself counted once more per neuron on the longest path inside it (``_chain``); if the
+    projections between populations form a cycle, every population (and every path inside one) counts."""
     pops = [p.name for p in net.populations]
-    into = {name: {pr.pre for pr in net.projections if pr.post == name and pr.pre in pops} for name in pops}
+    into = {name: {pr.pre for pr in net.projections if pr.post == name and pr.pre in pops and pr.pre != name}
+            for name in pops}
+    own = {name: 1 + sum(_chain(pr.mask) for pr in net.projections if pr.pre == pr.post == name) for name in pops}
     depth: dict[str, int] = {}
-    for _ in range(len(pops)):  # longest-path relaxation; settles within len(pops) rounds unless cyclic
-        new = {name: 1 + max((depth.get(q, 0) for q in into[name]), default=0) for name in pops}
+    for _ in range(len(pops) + 1):  # longest-path relaxation; settles within len(pops) rounds unless cyclic
+        new = {name: own[name] + max((depth.get(q, 0) for q in into[name]), default=0) for name in pops}
         if new == depth:
             return max(depth.values(), default=0)
         depth = new
-    return len(pops)
+    return sum(own.values())
+
+
+def _chain(mask) -> int:
+    """Synapses on the longest path through a population's projection onto itself (its mask as a graph of
+    neurons); at least 1, and 1 more when the path closes on itself (a latch: silenced, never waited out)."""
+    src, dst = np.nonzero(mask)
+    n = mask.shape[0]
+    order = np.argsort(src, kind="stable")
+    src, dst = src[order], dst[order]
+    starts = np.searchsorted(src, np.arange(n + 1))
+    indeg = np.bincount(dst, minlength=n)
+    level = np.zeros(n, dtype=np.int64)
+    frontier, seen = np.flatnonzero(indeg == 0).tolist(), 0
+    while frontier:  # Kahn's order: a neuron's level is settled once all its inputs are
+        nxt = []
+        for u in frontier:
+            seen += 1
+            for v in dst[starts[u]:starts[u + 1]].tolist():
+                level[v] = max(level[v], level[u] + 1)
+                indeg[v] -= 1
+                if indeg[v] == 0:
+                    nxt.append(v)
+        frontier = nxt
+    return max(1, int(level.max(initial=0))) + (1 if seen < n else 0)
