@@ -20,9 +20,10 @@ SETTINGS = {
     "pynn": {"simulator": "nest"},
 }
 
-#: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``):
-#: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
-TEST_LIMIT = {"pynn": 8}
+#: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``).
+#: None now: PyNN on NEST runs all 154 test trials at C = 77, F = 64 (675,601 steps of 164,442 neurons, about
+#: 6,700 s of CPU at the 49 ns per neuron-step measured at C = 10, F = 32; docs/performance.md)
+TEST_LIMIT: dict[str, int] = {}
 
 if os.environ.get("RANKORDER_PROGRESS"):  # a long point's progress on stderr (the PyNN backend logs each trial)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
