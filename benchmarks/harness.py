@@ -21,8 +21,8 @@ SETTINGS = {
 }
 
 #: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``).
-#: None now: PyNN on NEST runs all 154 test trials at C = 77, F = 64 (675,601 steps of 164,442 neurons, about
-#: 6,700 s of CPU at the 49 ns per neuron-step measured at C = 10, F = 32; docs/performance.md)
+#: None now: PyNN on NEST runs all 154 test trials at C = 77, F = 64 (675,601 steps of 159,578 neurons, about
+#: 6,500 s of CPU at the 60 ns per neuron-step measured at C = 10, F = 32; docs/performance.md)
 TEST_LIMIT: dict[str, int] = {}
 
 if os.environ.get("RANKORDER_PROGRESS"):  # a long point's progress on stderr (the PyNN backend logs each trial)
