@@ -1,8 +1,10 @@
 """PyNN 0.13 backend: a Network as SpikeSourceArray inputs, IF_curr_exp populations and Projections.
 
 Simulators: ``pyNN.nest`` (NEST 3) and ``pyNN.brian2`` (Brian2's numpy target).
-Each ``run`` builds the PyNN network once (``sim.setup`` .. ``sim.end``) with
-the current weights, plastic projections as ``STDPMechanism(SpikePairRule,
+On NEST a compiled network builds its PyNN network at its first run and keeps
+it (nest_network.py). Otherwise (Brian2, or a NEST network with a current that
+never decays) each ``run`` builds it (``sim.setup`` .. ``sim.end``) with the
+current weights, plastic projections as ``STDPMechanism(SpikePairRule,
 AdditiveWeightDependence)`` when learning is on and as static synapses when
 off, runs it, and reads spikes and weights back through neo.
 
@@ -122,7 +124,7 @@ class CompiledPyNN(HeldWeights):
             return self._run(steps, rasters, trials, learn, biases), None
 
     def _run(self, steps, rasters, trials, learn, biases) -> dict[str, np.ndarray]:
-        net, sim, dt = self.network, self.sim, self.dt_ms
+        net, dt = self.network, self.dt_ms
         why = run_refusal(net, self.simulator, trials, biases)
         if why:
             raise RankorderError(f"backend 'pynn': {why}")
