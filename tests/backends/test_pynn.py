@@ -257,3 +257,16 @@ def test_layers_count_the_path_inside_a_population_onto_itself():
     assert _layers(Network((a, b), (inp,), feed)) == 2
     assert _layers(Network((a, b), (inp,), feed + (chain,))) == 2 + 3
     assert _layers(Network((a, b), (inp,), feed + (chain, latch))) == 2 + 3 + 2
+
+
+def test_two_compiled_nest_networks_share_the_kernel():
+    """NEST has one kernel per process: a compiled network whose kernel another one set up since builds its
+    network again, and gives what it gave before."""
+    net, runs = scenarios.single_lif()
+    other, other_runs = scenarios.two_layers()
+    a = _backend().compile(net, simulator="nest")
+    b = _backend().compile(other, simulator="nest")
+    first = a.run(**runs[0])
+    b.run(**other_runs[0])
+    again = a.run(**runs[0])
+    assert again.spike_set() == first.spike_set() and len(first.spikes["n"]) > 0
