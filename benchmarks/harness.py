@@ -8,6 +8,8 @@ faster configuration than its default (tried first; the default if refused).
 from __future__ import annotations
 
 import json
+import logging
+import os
 import resource
 import time
 
@@ -19,9 +21,13 @@ SETTINGS = {
     "pynn": {"simulator": "nest"},
 }
 
-#: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``):
-#: PyNN on NEST updates every neuron every step, and a C = 77, F = 64 test trial is 4,620 steps of 157,901 neurons
-TEST_LIMIT = {"pynn": 8}
+#: backend name -> at most this many test trials per scale point (drawn at random, recorded as ``test_trials``).
+#: None now: PyNN on NEST runs all 154 test trials at C = 77, F = 64 (675,601 steps of 159,578 neurons, about
+#: 6,500 s of CPU at the 60 ns per neuron-step measured at C = 10, F = 32; docs/performance.md)
+TEST_LIMIT: dict[str, int] = {}
+
+if os.environ.get("RANKORDER_PROGRESS"):  # a long point's progress on stderr (the PyNN backend logs each trial)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
 
 #: The stock-process Lava graph measured at C = 77, F = 64 by ``benchmarks/lava_fit.py`` (processes, PSS of the
 #: process tree, seconds per learning and per test step): the figures that decide whether a scale point is attempted
