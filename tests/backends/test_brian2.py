@@ -87,3 +87,59 @@ def _cache_root():
     from rankorder.backends.brian2.simulator import cache_root
 
     return cache_root() / "brian2"
+
+
+def _resting():
+    """Populations at rest most of the time (no bias): a delay-2 path into a refractory population, a periodic
+    reset, STDP learned, then frozen over three trials with spikes at the trial boundaries, then learned again
+    (the traces a frozen run leaves must not reach the next one)."""
+    from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
+
+    stdp = STDP(A_plus=0.1, A_minus=0.12, tau_plus=0.004, tau_minus=0.006, w_min=0.0, w_max=0.8)
+    net = Network((LIF("a", 2, du=1.0, dv=1.0, vth=0.5),
+                   LIF("r", 2, du=0.5, dv=0.3, vth=0.6, refractory=4),
+                   LIF("z", 2, du=1.0, dv=0.5, vth=0.9, reset_interval=6, reset_offset=1),
+                   LIF("p", 2, du=1.0, dv=1.0, vth=0.5)),
+                  (SpikeInput("in", 2),),
+                  (Projection("ar", "in", "a", "one_to_one", 1.0),
+                   Projection("late", "in", "r", "one_to_one", 1.0, delay=2),
+                   Projection("az", "a", "z", "all_to_all", 0.6),
+                   Projection("w", "a", "p", "all_to_all", 0.3, plasticity=stdp),
+                   Projection("t", "in", "p", "one_to_one", 0.3)))
+    spikes = [(1, 0), (2, 1), (3, 0), (12, 0), (13, 0), (14, 1), (27, 1), (38, 0), (39, 1)]
+    learn = {"in": _raster(40, 2, spikes)}
+    frozen = {"in": _raster(40, 2, spikes + [(0, 0), (0, 1)], trials=3)}
+    frozen["in"][1:, 30:] = False  # trials 1 and 2 end quietly: their neurons rest across the boundary
+    return net, [dict(steps=40, stimulus=learn, learning=True), dict(steps=40, stimulus=frozen),
+                 dict(steps=40, stimulus=learn, learning=True)]
+
+
+def _raster(steps, n, spikes, trials=1):
+    r = np.zeros((trials, steps, n), dtype=bool)
+    for k, i in spikes:
+        r[:, k, i] = True
+    return r
+
+
+def test_neurons_at_rest_are_skipped_and_change_nothing():
+    """Neurons whose update would leave them unchanged are not updated: the spikes and weights are the
+    reference's, and such neurons exist at the end of a frozen run."""
+    net, runs = _resting()
+    ref = REFERENCE.compile(net)
+    got = B2.compile(net, target="numpy", chunk_steps=25)
+    for k, r in enumerate(runs):
+        a, b = ref.run(**r), got.run(**r)
+        assert_exact(a, b, f"resting run {k}")
+        assert all(len(s) for s in a.spikes.values()), "every population spikes"
+        if k == 1:
+            resting = ~np.asarray(got._build.group.act[:])
+            assert resting.sum() >= 4, resting  # a, z and p (not r: u = 0.5^n) rest at the frozen run's end
+
+
+@pytest.mark.slow
+def test_neurons_at_rest_standalone():
+    net, runs = _resting()
+    refs = run_all(REFERENCE, {}, net, runs)
+    gots = run_all(B2, {"target": "cpp_standalone", "chunk_steps": 25}, net, runs)
+    for k, (r, g) in enumerate(zip(refs, gots)):
+        assert_exact(r, g, f"resting run {k} on cpp_standalone in 25-step chunks")

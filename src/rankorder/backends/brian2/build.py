@@ -28,6 +28,17 @@ def stop_function(b2):
     return f
 
 
+def flag_threshold():
+    """A cpp_standalone code object whose ``threshold`` template (templates/threshold.cpp) skips eight unset
+    flags at a time: for events whose condition is one boolean variable, at rest nearly everywhere."""
+    from brian2.devices.cpp_standalone.codeobject import CPPStandaloneCodeObject
+
+    class FlagThreshold(CPPStandaloneCodeObject):
+        templater = CPPStandaloneCodeObject.templater.derive("rankorder.backends.brian2")
+
+    return FlagThreshold
+
+
 class Build:
     """The Brian2 objects of one network (on the active device)."""
 
@@ -38,14 +49,14 @@ class Build:
         self.stim = b2.TimedArray(np.zeros((chunk, max(lay.n_in, 1))), dt=dt, name="stim")
         eqs = [d for d, _, _ in MAPPING["neurons"].values()] + [f"b{j} : 1" for j in range(1, lay.slots + 1)]
         eqs += [d.format(r=r) for r in range(1, rules + 1) for d, _ in MAPPING["traces"].values()]
-        update, threshold, reset = neuron_code(lay.slots, rules, standalone)
+        step, update, threshold, reset = neuron_code(lay.slots, rules, standalone)
         if rules:  # the traces take this step's spikes before the synapses run (the reset runs with them)
             reset += "".join(f"\nx{r} += 1\ny{r} += 1" for r in range(1, rules + 1)) + "\nsk = timestep(t, dt)"
         namespace = {"stim": self.stim}
         if standalone:
             namespace["rankorder_stop"] = stop_function(b2)
         g = b2.NeuronGroup(lay.n, "\n".join(eqs), threshold=threshold, reset=reset, dt=dt, name="neurons",
-                           namespace=namespace)
+                           events={"active": "act"}, namespace=namespace)
         for var, values in lay.neuron_arrays(net).items():
             setattr(g, var, values)
         for r, st in enumerate(lay.rules, start=1):
@@ -56,8 +67,17 @@ class Build:
         g.sk = -1
         g.L = 1
         g.n_run = chunk
-        g.run_regularly(update, dt=dt, when="groups", name="neurons_update")
-        for k, (name, depth) in enumerate(lay.depth.items()):
+        g.act = True
+        g.lrn = 1
+        # the step's scalars, then the update of the neurons whose ``act`` is set (mapping.py's schedule)
+        if step:
+            g.run_regularly(step, dt=dt, when="groups", order=-3, name="neurons_step")
+        g.thresholder["active"].when, g.thresholder["active"].order = "groups", -2
+        g.run_on_event("active", update, when="groups", order=-1)
+        if standalone:
+            for event in ("spike", "active"):
+                g.thresholder[event].codeobj_class = flag_threshold()
+        for k, (name, depth) in enumerate((n, d) for n, d in lay.depth.items() if d > 2):
             o = lay.offset[name]
             g[o:o + net.population(name).size].run_regularly(shift_code(depth), dt=dt, when="groups", order=1 + k,
                                                               name=f"neurons_delayline_{k}")
@@ -73,13 +93,13 @@ class Build:
             if rule:
                 model = [d for d, _ in MAPPING["synapses"].values()]
                 s = b2.Synapses(g, g, "\n".join(model), dt=dt, name=name,
-                                on_pre={"pre": f"b{delay}_post += w\n" + PRE_LEARN.format(r=rule)},
+                                on_pre={"pre": f"b{delay}_post += w\nact_post = True\n" + PRE_LEARN.format(r=rule)},
                                 on_post={"post": POST_LEARN.format(r=rule)},
                                 delay={"pre": 0 * b2.second, "post": 0 * b2.second})
                 s.post.when, s.post.order = "after_synapses", order
             else:
                 s = b2.Synapses(g, g, MAPPING["synapses"]["w"][0], dt=dt, name=name,
-                                on_pre={"pre": f"b{delay}_post += w"}, delay={"pre": 0 * b2.second})
+                                on_pre={"pre": f"b{delay}_post += w\nact_post = True"}, delay={"pre": 0 * b2.second})
             s.pre.when, s.pre.order = "synapses", order
             s.connect(i=arrays["i"], j=arrays["j"])
             s.w = arrays["w"]

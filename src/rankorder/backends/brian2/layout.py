@@ -65,6 +65,10 @@ class Layout:
             parts = [np.broadcast_to(np.asarray(for_input(i)), (i.size,)) for i in net.inputs]
             parts += [np.broadcast_to(np.asarray(for_lif(p)), (p.size,)) for p in net.populations]
             out[var] = np.concatenate(parts)
+        out["awake"] = out["awake"].astype(bool)
+        for name, depth in self.depth.items():  # slots 3.. shift every step: never skipped
+            if depth > 2:
+                out["awake"][self.offset[name]:self.offset[name] + net.population(name).size] = True
         out["col"] = np.concatenate([np.arange(self.n_in), np.zeros(self.n - self.n_in, dtype=int)])
         return out
 

@@ -27,6 +27,10 @@ MAPPING = {
         "sk": ("sk : integer", None, None),  # time step of the neuron's last spike (set before the synapses)
         "n_run": ("n_run : integer (shared)", None, None),  # cpp_standalone: steps this execution simulates
         "halt": ("halt : integer (shared)", None, None),
+        "lrn": ("lrn : integer (shared)", None, None),  # 1: the run learns on some projection (traces matter)
+        "awake": ("awake : boolean", lambda i: True, lambda p: p.vth < 0),  # never skipped (set by the layout too)
+        "act": ("act : boolean", None, None),  # the neuron is updated this step (else its update changes nothing)
+        "spk": ("spk : boolean", None, None),  # the neuron spikes this step (set by its update)
         # b1 ... bD : the delay line, D = the largest delay; x<r>, y<r> : the STDP traces of rule r (below)
     },
     #: per STDP rule r (projections with equal STDP share one): neuron variables, trace decays shared
@@ -48,13 +52,17 @@ MAPPING = {
 }
 
 # Schedule inside one Brian2 time step (= one step k of docs/semantics.md):
-#   groups           neuron update: delay line -> a_in (slot 1; deeper slots per population), periodic
-#                    reset, u, v (refractory holds v); STDP traces decay (cleared at kk == 0)
-#   thresholds       inputs: stimulus(t, col) > 0.5; LIF: v > vth
+#   groups           the neurons with ``act`` set (every neuron in a run's first step): delay line -> a_in
+#                    (slots 1, 2; deeper slots per population), periodic reset, u, v (refractory holds v), STDP
+#                    traces decay (cleared at kk == 0), the spike test (spk), and ``act`` again: left unset only
+#                    where the state is one the updates of this trial and the next map to itself (u = v = 0,
+#                    nothing in the delay line, no bias, not refractory (ref_end = -1 then), traces zero or
+#                    not learning in this run, no spike), so skipping such a neuron changes nothing
+#   thresholds       spk
 #   after_thresholds spiking neurons: v = 0, ref_end = kk + refractory; x<r> += 1, y<r> += 1, sk = this step
 #                    (the traces include this step's spikes)
-#   synapses         pre spikes: b<d>_post += w (the weight before this step's learning); then, unless the
-#                    post neuron spiked too, w = clip(w - A_minus y_post)
+#   synapses         pre spikes: b<d>_post += w (the weight before this step's learning) and act_post set; then,
+#                    unless the post neuron spiked too, w = clip(w - A_minus y_post)
 #   after_synapses   post spikes: w = clip(w + (A_plus x_pre - A_minus y_post [pre spiked too]))
 # Weights change only at the synapses of this step's spikes, each once, as in the reference.
 
@@ -65,24 +73,33 @@ POST_LEARN = "\n".join(["la = int(learn)",
                          "wn = clip(w + dwq, wlo, whi)", "w = wn * la + w * (1 - la)"])
 
 
-def neuron_code(slots: int, rules: int, standalone: bool) -> tuple[str, str, str]:
-    """(update code, threshold, reset) of the one NeuronGroup; slots 2.. shift in ``shift_code``."""
-    lines = ["halt = rankorder_stop(timestep(t, dt), n_run - 1)"] if standalone else []  # scalar writes first
-    lines += ["g = timestep(t, dt)", "kk = (g + koff) % L", "first = int(kk == 0)",
+def neuron_code(slots: int, rules: int, standalone: bool) -> tuple[str, str, str, str]:
+    """(scalar code of the step, update code of the neurons with ``act`` set, threshold, reset) of the one
+    NeuronGroup; slots 3.. shift in ``shift_code`` (populations that have them are awake)."""
+    step = "halt = rankorder_stop(timestep(t, dt), n_run - 1)" if standalone else ""
+    lines = ["kk = (timestep(t, dt) + koff) % L", "first = int(kk == 0)",
              "clr = int(first == 1 or kk % rint == roff)", "ain = b1 * (1 - first)",
              "b1 = b2 * (1 - first)" if slots > 1 else "b1 = 0"]
+    lines += ["b2 = 0"] if slots > 1 else []
     lines += ["u0 = u * (1 - clr)", "v0 = v * (1 - clr)", "u = u0 * cu + ain",
               "vt = v0 * cv + u", "vn = vt + bias", "refe = ref_end * (1 - first) - first", "free = int(refe < kk)",
-              "v = vn * free + v0 * (1 - free)", "ref_end = refe"]
+              "v = vn * free + v0 * (1 - free)"]
     for r in range(1, rules + 1):
         lines += [f"x{r} = x{r} * dx{r} * (1 - first)", f"y{r} = y{r} * dy{r} * (1 - first)"]
-    threshold = "(isin == 1 and stim(t - t0, col) > 0.5) or (isin == 0 and v > vth)"
+    lines += ["spk = (isin == 1 and stim(t - t0, col) > 0.5) or (isin == 0 and v > vth)"]
+    # at rest (act unset): the state an update maps to itself, in this trial and, with ref_end = -1, the next
+    busy = ["awake", "spk", "u != 0", "v != 0", "b1 != 0", "bias != 0", "refe >= kk"]
+    if rules:
+        traces = " or ".join(f"x{r} != 0 or y{r} != 0" for r in range(1, rules + 1))
+        busy.append(f"(lrn == 1 and ({traces}))")
+    lines += ["act = " + " or ".join(busy), "ref_end = refe * int(act) - (1 - int(act))"]
     reset = "v = 0\nref_end = (timestep(t, dt) + koff) % L + refr"
-    return "\n".join(lines), threshold, reset
+    return step, "\n".join(lines), "spk", reset
 
 
 def shift_code(depth: int) -> str:
-    """Slots 2 .. depth of the delay line of a population whose longest incoming delay is ``depth``."""
+    """Slots 2 .. depth of the delay line of a population whose longest incoming delay is ``depth`` >= 3 (the
+    update has moved slot 2 to slot 1 and cleared slot 2)."""
     lines = ["first = int((timestep(t, dt) + koff) % L == 0)"]
     lines += [f"b{j} = b{j + 1} * (1 - first)" for j in range(2, depth)]
     return "\n".join(lines + [f"b{depth} = 0"])

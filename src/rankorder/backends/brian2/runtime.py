@@ -18,6 +18,8 @@ class RuntimeRuns:
         g0 = int(round(float(bd.network.t_) / dt))
         bd.group.koff = (-g0) % steps
         bd.group.L = steps
+        bd.group.lrn = int(any(learn.values()))
+        bd.group.act = True  # every neuron updated in the run's first step
         bd.group.bias = bias_all
         for key, (w, on) in self._plastic_arrays(learn).items():
             bd.syn[key].w, bd.syn[key].learn = w, on

@@ -19,7 +19,9 @@ from rankorder.io import write_json
 from rankorder.model import Network
 
 #: the modules whose code the binary is generated from (a change rebuilds it)
-SOURCES = [Path(__file__).with_name(n) for n in ("mapping.py", "layout.py", "build.py", "standalone.py")]
+SOURCES = [Path(__file__).parent / n for n in ("mapping.py", "layout.py", "build.py", "standalone.py",
+                                                  "templates/threshold.cpp")]
+CODE = b"".join(f.read_bytes() for f in SOURCES)  # read once, with the modules this process runs
 
 
 def cache_root(setting: str | os.PathLike | None = None) -> Path:
@@ -53,7 +55,7 @@ class StandaloneRuns:
             res = [tmp / "r0", tmp / "r1"]
             f = tmp / "bias.dat"
             bias_all.astype(np.float64).tofile(f)
-            fixed = [f"neurons.bias={f}", f"neurons.L={steps}"]
+            fixed = [f"neurons.bias={f}", f"neurons.L={steps}", f"neurons.lrn={int(any(learn.values()))}"]
             w_files = {}
             for key, (w, on) in self._plastic_arrays(learn).items():
                 sname = bn.names[key]
@@ -121,9 +123,8 @@ class Binary:
     def __init__(self, b2, net: Network, layout: Layout, cache: Path, chunk: int, history: bool):
         from rankorder.model.fileformat import to_dict
 
-        code = b"".join(f.read_bytes() for f in SOURCES)  # the generated code depends on these modules
         key = hashlib.sha256(json.dumps([to_dict(net), chunk, history, b2.__version__], sort_keys=True,
-                                        default=str).encode() + code).hexdigest()[:16]
+                                        default=str).encode() + CODE).hexdigest()[:16]
         self.project = cache / "standalone" / key
         self.chunk = chunk
         self.expected = {k: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(k)) for k in layout.groups}
