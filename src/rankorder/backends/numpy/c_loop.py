@@ -66,8 +66,10 @@ class Static:
         self.neurons = int(self.spk_off[-1])  # per trial, inputs included: every one may spike in a step
 
 
-def run(compiled, steps, rasters, trials, learn, biases, record_weights):
-    """``CompiledNumpy._simulate`` on the C loop: ({population or input: (n, 3) spikes}, weight history)."""
+def run(compiled, steps, rasters, trials, learn, biases, record_weights, views=False):
+    """``CompiledNumpy._simulate`` on the C loop: ({population or input: (n, 3) spikes}, weight history).
+
+    ``views``: the spike arrays are views of one buffer of this run (not contiguous), to be copied once."""
     st = compiled._c_static
     if st is None:
         st = compiled._c_static = Static(compiled.network, compiled._projs)
@@ -132,4 +134,5 @@ def run(compiled, steps, rasters, trials, learn, biases, record_weights):
     rec = rec[order]
     bounds = np.searchsorted(rec[:, 0], np.arange(st.n_pops + st.n_in + 1))
     names = [p.name for p in pops] + [inp.name for inp in inputs]
-    return {name: np.ascontiguousarray(rec[bounds[i]:bounds[i + 1], 1:]) for i, name in enumerate(names)}, history
+    own = (lambda a: a) if views else np.ascontiguousarray
+    return {name: own(rec[bounds[i]:bounds[i + 1], 1:]) for i, name in enumerate(names)}, history

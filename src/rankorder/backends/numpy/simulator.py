@@ -180,10 +180,12 @@ class CompiledNumpy(Compiled):
             return split.run_blocks(self, steps, rasters, trials, learn, biases, record_weights)
         return self._simulate_block(steps, rasters, trials, learn, biases, record_weights)
 
-    def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights):
+    def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights, views=False):
+        """One block of trials; ``views`` (C loop): each population's spikes as a view of the block's own
+        buffer, for split.run_blocks to copy once into the run's arrays."""
         net = self.network
         if self.engine == "c":
-            return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights)
+            return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights, views)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
         # per population: the ring of inputs in flight, one slot per delay into it (+1)

@@ -49,10 +49,29 @@ def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tup
 
 
 def _block(job, lo: int, hi: int) -> dict[str, np.ndarray]:
+    """A block's spikes, their trials already numbered among all trials (in the worker: no serial pass)."""
     compiled, steps, rasters, learn, biases = job
     spikes, _ = compiled._simulate_block(steps, {k: r[lo:hi] for k, r in rasters.items()}, hi - lo, learn,
-                                         {k: b[lo:hi] for k, b in biases.items()}, False)
+                                         {k: b[lo:hi] for k, b in biases.items()}, False, compiled.engine == "c")
+    if lo:
+        for s in spikes.values():  # each block's arrays are its own (views of its own buffer, or fresh)
+            s[:, 0] += lo
     return spikes
+
+
+def _gather(parts: list[dict[str, np.ndarray]], pool=None) -> dict[str, np.ndarray]:
+    """Each population's blocks, in block order, in one array: the copies made by ``pool``'s threads if given
+    (numpy releases the GIL to copy), so that assembling the result is not a serial pass."""
+    out = {name: np.empty((sum(len(p[name]) for p in parts), 3), dtype=np.int64) for name in parts[0]}
+    jobs = []
+    for name, dst in out.items():
+        at = 0
+        for p in parts:
+            jobs.append((dst[at:at + len(p[name])], p[name]))
+            at += len(p[name])
+    copy = lambda job: np.copyto(*job)  # noqa: E731
+    list(pool.map(copy, jobs)) if pool is not None else [copy(j) for j in jobs]
+    return out
 
 
 def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray]]:
@@ -102,25 +121,14 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     if compiled.engine == "c":
         spans = blocks(trials, compiled.threads)
         if compiled.threads == 1:
-            parts = [_block(job, *span) for span in spans]
+            spikes = _gather([_block(job, *span) for span in spans])
         else:
             with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
-                parts = list(pool.map(lambda span: _block(job, *span), spans))
+                spikes = _gather(list(pool.map(lambda span: _block(job, *span), spans)), pool)
     elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
-        spans = blocks(trials, compiled.threads, per_thread=1)
-        parts = _in_children(job, spans)
+        spikes = _gather(_in_children(job, blocks(trials, compiled.threads, per_thread=1)))
     else:
-        spans, parts = [(0, trials)], [_block(job, 0, trials)]
-    spikes = {}
-    for name in parts[0]:
-        blocks_of_name = []
-        for (lo, _), part in zip(spans, parts):
-            s = part[name]
-            if lo:
-                s = s.copy()
-                s[:, 0] += lo
-            blocks_of_name.append(s)
-        spikes[name] = np.concatenate(blocks_of_name)
+        spikes = _block(job, 0, trials)
     history = None
     if record_weights:  # no learning: every step's weights are the weights before the run
         history = {}
