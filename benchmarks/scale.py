@@ -127,10 +127,14 @@ def predictions(net, n_features: int, n_classes: int, train: int, test_trials: i
 
 def add_point(a) -> dict:
     """A point measured on its own by ``scale.py --child``, recorded like the points this script runs."""
-    lines = [ln for ln in Path(a.add_point).read_text().splitlines() if ln.startswith("{")]
-    if not lines:
-        raise SystemExit(f"scale.py: no result line in {a.add_point}")
-    r = json.loads(lines[-1])
+    text = Path(a.add_point).read_text()
+    try:  # a point file (one JSON object), or the child's output (its last line that is one)
+        r = json.loads(text)
+    except json.JSONDecodeError:
+        lines = [ln for ln in text.splitlines() if ln.startswith("{")]
+        if not lines:
+            raise SystemExit(f"scale.py: no result line in {a.add_point}") from None
+        r = json.loads(lines[-1])
     if (r.get("train_per_class"), r.get("test_per_class")) != (a.train, a.test):
         raise SystemExit(f"scale.py: {a.add_point} has train/test {r.get('train_per_class')}/"
                          f"{r.get('test_per_class')}, scale.json's workload is {a.train}/{a.test}")
