@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -78,9 +79,13 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
     for _ in range(repeats):
         for v, (threads, per_thread) in VARIANTS.items():
             compiled.threads, split.BLOCKS_PER_THREAD = threads, per_thread or BLOCKS
-            w0, c0 = time.perf_counter(), time.process_time()
+            w0, c0, u0 = time.perf_counter(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
             r = compiled.run(steps, stim)
-            runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0})
+            u1 = resource.getrusage(resource.RUSAGE_SELF)
+            # user and system CPU apart: the system's share is the kernel's work on first-touched memory
+            runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
+                            "user_s": u1.ru_utime - u0.ru_utime, "system_s": u1.ru_stime - u0.ru_stime,
+                            "minor_page_faults": u1.ru_minflt - u0.ru_minflt})
             got = (r.spikes, r.decisions())
             del r
             if want is None:
@@ -116,14 +121,20 @@ def main(argv=None) -> dict:
                     help="the reference's engine (numpy: recorded under <workload>_numpy)")
     ap.add_argument("--classes", type=int, default=77,
                     help="classes of the scale workload (recorded as scale_<classes>x64; 77 is the target)")
+    ap.add_argument("--no-hugepage", action="store_true",
+                    help="turn off NumPy's transparent-huge-page advice for its arrays (recorded under "
+                         "<workload>_no_hugepage): what the kernel's work on fresh memory costs")
     ap.add_argument("--repeats", type=int, default=None,
                     help="test runs per thread count, alternating (default: 5 for traversals_400, 2 for scale_77x64)")
     a = ap.parse_args(argv)
-    old = json.loads(OUT.read_text()) if (a.only or a.engine == "numpy") and OUT.exists() else {}
+    if a.no_hugepage:
+        np.core.multiarray._set_madvise_hugepage(False)
+    old = json.loads(OUT.read_text()) if (a.only or a.engine == "numpy" or a.no_hugepage) and OUT.exists() else {}
     command = " ".join(["python benchmarks/reference_batch.py"] + list(sys.argv[1:] if argv is None else argv))
     out = {"benchmark": "reference_batch", "machine": common.machine(), "workloads": dict(old.get("workloads", {}))}
     for name in [a.only] if a.only else list(WORKLOADS):
-        key = (name if name == "traversals_400" else f"scale_{a.classes}x64") + ("_numpy" if a.engine == "numpy" else "")
+        key = (name if name == "traversals_400" else f"scale_{a.classes}x64") + ("_numpy" if a.engine == "numpy" else "") + (
+            "_no_hugepage" if a.no_hugepage else "")
         out["workloads"][key] = {"command": command, "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                                  **measure(name, a.repeats or (5 if name == "traversals_400" else 2), a.engine,
                                            a.classes)}
