@@ -30,21 +30,15 @@ from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.backends.pynn import translation as tr  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.deploy import spinnaker  # noqa: E402
-from rankorder.experiments.network import train_and_test  # noqa: E402
-from rankorder.experiments.objects import NOISE_SIGMA, TRAVERSAL_OBJECTS, dataset, example_traversals  # noqa: E402
+from rankorder.experiments.network import trained_example  # noqa: E402
+from rankorder.experiments.objects import NOISE_SIGMA, TRAVERSAL_OBJECTS, example_traversals  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
-from rankorder.traversal import traversal_network  # noqa: E402
 from rankorder.traversal import test_stimulus  # noqa: E402
 
 
 def trained_traversal(seed: int = 0):
-    rng = np.random.default_rng(seed)
-    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 50, rng, "feature")
-    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, 20, rng, "feature")
-    net = traversal_network(3, 2)
-    compiled = REFERENCE.compile(net)
-    train_and_test(compiled, train_x, train_y, test_x[:1])
-    return net.with_weights(compiled.weights), test_x
+    net, test_x, _ = trained_example(train=50, test=20, seed=seed)
+    return net, test_x
 
 
 #: an integrator's membrane stand-in to compare with the spinnaker profile's slow one (2^15 dt: 1 - 2^-15 per

@@ -126,16 +126,24 @@ def test_spike_buffer_grows():
     both(net, [dict(steps=400, stimulus=stim)])
 
 
-def test_traversal_training_and_batched_test():
-    rng = np.random.default_rng(1)
-    net = traversal_network(5, 3, levels=6)
-    base = rng.random((3, 3, 5))
+def traversal_runs(n_features: int, seed: int, train: int, test: int) -> tuple:
+    """A 3-class traversal network (6 levels) and its runs: one learning run per class of ``train`` noisy
+    traversals of a random object, then one batched test of ``test`` traversals per class."""
+    rng = np.random.default_rng(seed)
+    net = traversal_network(n_features, 3, levels=6)
+    base = rng.random((3, 3, n_features))
     runs = []
     for c in range(3):
-        stim, steps = tv.training_stimulus(net, add_noise(np.broadcast_to(base[c], (4, 3, 5)), 0.1, "feature", rng))
+        traversals = add_noise(np.broadcast_to(base[c], (train, 3, n_features)), 0.1, "feature", rng)
+        stim, steps = tv.training_stimulus(net, traversals)
         runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=tv.teacher_bias(net, c)))
-    stim, steps = tv.test_stimulus(net, add_noise(np.repeat(base, 3, axis=0), 0.1, "feature", rng))
+    stim, steps = tv.test_stimulus(net, add_noise(np.repeat(base, test, axis=0), 0.1, "feature", rng))
     runs.append(dict(steps=steps, stimulus=stim))
+    return net, runs
+
+
+def test_traversal_training_and_batched_test():
+    net, runs = traversal_runs(5, seed=1, train=4, test=3)
     fast = both(net, runs)
     result = fast.run(**runs[-1])
     # the accumulator's first spike names the class with most order-detector spikes (flush spikes, one per

@@ -11,15 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rankorder import traversal as tv
 from rankorder.backends.numpy import BACKEND, CompiledNumpy, kernel, split
 from rankorder.backends.numpy.declared import DECLARATION, cores
 from rankorder.conformance import scenarios
 from rankorder.errors import RankorderError
-from rankorder.experiments.common import add_noise
-from rankorder.traversal import traversal_network
 from tests.backends.literal import CompiledNumpy as Literal
-from tests.backends.test_numpy_reference import assert_identical, random_network
+from tests.backends.test_numpy_reference import assert_identical, random_network, traversal_runs
 
 THREADS = (1, 2, 3)
 
@@ -86,15 +83,7 @@ def test_random_networks_with_refractory_reset_sparse_masks_and_per_trial_bias(s
 
 
 def test_learning_run_then_batch_on_the_traversal_network():
-    rng = np.random.default_rng(4)
-    net = traversal_network(4, 3, levels=6)
-    base = rng.random((3, 3, 4))
-    runs = []
-    for c in range(3):
-        stim, steps = tv.training_stimulus(net, add_noise(np.broadcast_to(base[c], (3, 3, 4)), 0.1, "feature", rng))
-        runs.append(dict(steps=steps, stimulus=stim, learning=True, bias=tv.teacher_bias(net, c)))
-    stim, steps = tv.test_stimulus(net, add_noise(np.repeat(base, 4, axis=0), 0.1, "feature", rng))
-    runs.append(dict(steps=steps, stimulus=stim))
+    net, runs = traversal_runs(4, seed=4, train=3, test=4)
     assert_threads_agree(net, runs)
     result = BACKEND.compile(net, threads=1)
     for r in runs:

@@ -8,21 +8,14 @@ nir = pytest.importorskip("nir")
 from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.errors import RankorderError  # noqa: E402
-from rankorder.experiments.network import train_and_test  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
-from rankorder.traversal import traversal_network  # noqa: E402
+from rankorder.experiments.network import trained_example  # noqa: E402
 from rankorder.traversal import test_stimulus as make_test_stimulus  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def trained():
-    rng = np.random.default_rng(3)
-    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 10, rng, "feature")
-    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, 20, rng, "feature")
-    net = traversal_network(3, 2)
-    compiled = REFERENCE.compile(net)
-    result = train_and_test(compiled, train_x, train_y, test_x)
-    return net.with_weights(compiled.weights), test_x, result.decisions()
+    net, test_x, result = trained_example(train=10, test=20, seed=3)
+    return net, test_x, result.decisions()
 
 
 def test_round_trip_reproduces_trained_decisions(trained, tmp_path):

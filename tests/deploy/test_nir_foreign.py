@@ -26,10 +26,8 @@ if importlib.util.find_spec("spyx") is None or importlib.util.find_spec("jax") i
 
 from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
-from rankorder.experiments.network import train_and_test  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
+from rankorder.experiments.network import trained_example  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
-from rankorder.traversal import traversal_network  # noqa: E402
 from rankorder.traversal import test_stimulus as make_test_stimulus  # noqa: E402
 
 
@@ -70,13 +68,8 @@ def chain(graph, first_input: str, nodes: list[str]):
 
 @pytest.fixture(scope="module")
 def trained():
-    rng = np.random.default_rng(4)
-    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 10, rng, "feature")
-    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, 10, rng, "feature")
-    net = traversal_network(3, 2)
-    compiled = REFERENCE.compile(net)
-    train_and_test(compiled, train_x, train_y, test_x[:1])
-    return net.with_weights(compiled.weights), test_x
+    net, test_x, _ = trained_example(train=10, test=10, seed=4)
+    return net, test_x
 
 
 def test_traversal_input_chain_is_exact(trained, tmp_path):
