@@ -114,9 +114,10 @@ def predictions(net, n_features: int, n_classes: int, train: int, test_trials: i
     from rankorder.backends.numpy.simulator import SPARSE_DENSITY
 
     L = 32
-    dense = sum(p.mask.size for p in net.projections)
+    size = {p.name: p.shape[0] * p.shape[1] for p in net.projections}  # pre x post, without a dense view
+    dense = sum(size.values())
     sparse = sum(p.n_synapses for p in net.projections if p.connector == "explicit" and p.plasticity is None
-                 and p.n_synapses <= SPARSE_DENSITY * p.mask.size)
+                 and p.n_synapses <= SPARSE_DENSITY * size[p.name])
     trials = test_trials
     depth = {pop.name: 1 + max((q.delay for q in net.projections if q.post == pop.name), default=0)
              for pop in net.populations}
