@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rankorder.backends.numpy import BACKEND, kernel
+from rankorder.backends.numpy import BACKEND, c_loop, kernel
 from rankorder.backends.numpy.simulator import SPARSE_DENSITY
 from rankorder.experiments.common import add_noise
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
@@ -119,11 +119,16 @@ def test_compiled_kernel_is_built_where_a_compiler_exists():
     assert BACKEND.compile(scenarios.single_lif()[0]).engine == "c"
 
 
-def test_spike_buffer_grows():
+def test_spike_buffer_grows(monkeypatch):
     net = Network((LIF("n", 50, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 50),),
                   (Projection("p", "in", "n", "one_to_one", 1.0),))
-    stim = {"in": np.ones((3, 400, 50), dtype=bool)}  # 60k spikes: more than the first buffer holds
-    both(net, [dict(steps=400, stimulus=stim)])
+    # 100k spikes per trial: more than the first chunk of records holds, also for a block of one trial
+    stim = {"in": np.ones((3, 1000, 50), dtype=bool)}
+    chunks = []
+    real = c_loop.Recorded.__init__
+    monkeypatch.setattr(c_loop.Recorded, "__init__", lambda self, c, n: chunks.append(len(c)) or real(self, c, n))
+    both(net, [dict(steps=1000, stimulus=stim)])
+    assert kernel.load() is None or min(chunks) > 1
 
 
 def traversal_runs(n_features: int, seed: int, train: int, test: int) -> tuple:

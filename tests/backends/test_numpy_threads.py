@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rankorder.backends.numpy import BACKEND, CompiledNumpy, kernel, split
+from rankorder.backends.numpy import BACKEND, CompiledNumpy, c_loop, kernel, split
 from rankorder.backends.numpy.declared import DECLARATION, cores
 from rankorder.conformance import scenarios
 from rankorder.errors import RankorderError
@@ -94,8 +94,11 @@ def test_learning_run_then_batch_on_the_traversal_network():
 def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
     net, runs = scenarios.stdp_pairs()
     calls = []
-    real = CompiledNumpy._simulate_block
-    monkeypatch.setattr(CompiledNumpy, "_simulate_block", lambda self, *a: calls.append(a[2]) or real(self, *a))
+    real, record = CompiledNumpy._simulate_block, c_loop.record
+    # a block is one call of the NumPy loop, or one of the C loop's kernel (c_loop.record): its trials are noted
+    monkeypatch.setattr(CompiledNumpy, "_simulate_block",
+                        lambda self, *a: (self.engine == "numpy" and calls.append(a[2])) or real(self, *a))
+    monkeypatch.setattr(c_loop, "record", lambda compiled, *a: calls.append(a[2]) or record(compiled, *a))
     steps = runs[0]["steps"]
     batch = {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)}
     for engine, threads, blocks, fork_work in [("c", 3, [1] * 7, 0), ("c", 1, [1, 2, 2, 2], 0), ("numpy", 1, [7], 0),

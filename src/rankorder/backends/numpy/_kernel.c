@@ -10,7 +10,13 @@
 #include <string.h>
 
 typedef int64_t i64;
+typedef int32_t i32;
 typedef uint8_t u8;
+
+/* a spike recorded: (source, trial, step, neuron) as 32-bit integers (c_loop.py checks that they fit), and
+ * one more for its (source, trial) in counts */
+#define RECORD(src, b, k, j) do { i32 *o_ = out + 4 * (*n_out); o_[0] = (i32)(src); o_[1] = (i32)(b); \
+    o_[2] = (i32)(k); o_[3] = (i32)(j); (*n_out)++; counts[(src) * trials + (b)]++; } while (0)
 
 static inline double clip(double w, double lo, double hi) {
     w = w < lo ? lo : w; /* np.maximum(w, lo) */
@@ -32,8 +38,9 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
            const u8 *learn, const double *A_plus, const double *A_minus, const double *dx, const double *dy,
            const double *w_min, const double *w_max, const u8 *full, u8 **mask, double **x, double **y,
            u8 *x_live, u8 *y_live, u8 *clean,
-           /* spikes out: (pop, trial, step, neuron) */
-           i64 *out, i64 *n_out, i64 cap)
+           /* spikes out: (source, trial, step, neuron) in step order, sources numbered populations first,
+            * then inputs; counts per (source, trial) */
+           i32 *out, i64 *n_out, i64 cap, i64 *counts)
 {
     i64 total_neurons = 0, max_size = 1;
     for (i64 p = 0; p < n_pops; p++) {
@@ -55,9 +62,7 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
                 for (i64 i = 0; i < n; i++) {
                     if (!src[i]) continue;
                     any = 1;
-                    i64 *o = out + 4 * (*n_out); /* recorded as population n_pops + s */
-                    o[0] = n_pops + s; o[1] = b; o[2] = k; o[3] = i;
-                    (*n_out)++;
+                    RECORD(n_pops + s, b, k, i);
                 }
             }
             fired[s] = any;
@@ -116,9 +121,7 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
                     any = 1;
                     for (i64 j = 0; j < m; j++) {
                         if (!sb[j]) continue;
-                        i64 *o = out + 4 * (*n_out);
-                        o[0] = p; o[1] = b; o[2] = k; o[3] = j;
-                        (*n_out)++;
+                        RECORD(p, b, k, j);
                     }
                 }
             }
@@ -135,9 +138,7 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
                         sp[i] = 1;
                         any = 1;
                         if (refr) re[i] = k + refr;
-                        i64 *o = out + 4 * (*n_out);
-                        o[0] = p; o[1] = b; o[2] = k; o[3] = j;
-                        (*n_out)++;
+                        RECORD(p, b, k, j);
                     }
                     if (refr && re[i] >= k) busy = 1;
                     if (un != uu[i] || vn != vv[i]) moved = 1;
@@ -238,4 +239,17 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
     }
     free(cols);
     return k_end;
+}
+
+/* A block's records, in the order ro_run wrote them, into each source's (trial, step, neuron) rows: row
+ * cursor[src * trials + b] of dst[src] takes the next spike of trial b, numbered lo + b among the run's trials.
+ * Records of one (source, trial) are in step order, and in neuron order within a step, so the rows are
+ * sorted by (trial, step, neuron) when each trial's cursor starts after the rows of the trials before it. */
+void ro_scatter(const i32 *rec, i64 n, i64 trials, i64 lo, i64 **dst, i64 *cursor)
+{
+    for (i64 r = 0; r < n; r++) {
+        const i32 *o = rec + 4 * r;
+        i64 *d = dst[o[0]] + 3 * cursor[(i64)o[0] * trials + o[1]]++;
+        d[0] = lo + o[1]; d[1] = o[2]; d[2] = o[3];
+    }
 }

@@ -1,9 +1,11 @@
 """One run of the compiled step loop (``_kernel.c``, loaded by kernel.py): its arguments, and the spikes it records.
 
 What the kernel reads of the network and that no run changes (sizes, constants, connectivity, CSR rows,
-masks) is built once per compiled network (:class:`Static`). Per run only the state is allocated: one flat
+masks) is built once per compiled network (:class:`Static`). Per run only the state is set: one flat
 buffer per kind (u, v, refractory ends, input rings, spikes), with each population's pointer an offset into
 it, so that a run costs little besides the loop itself, also when a batch runs in many blocks (split.py).
+The state buffers and the spike records are taken from the compiled network's workspace (workspace.py)
+and given back: only the spikes returned are new memory.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import ctypes
 import numpy as np
 
 from rankorder.backends.numpy import kernel
+from rankorder.errors import RankorderError
 
 I64, P = ctypes.c_int64, ctypes.c_void_p
 
@@ -66,21 +69,35 @@ class Static:
         self.neurons = int(self.spk_off[-1])  # per trial, inputs included: every one may spike in a step
 
 
-def run(compiled, steps, rasters, trials, learn, biases, record_weights, views=False):
-    """``CompiledNumpy._simulate`` on the C loop: ({population or input: (n, 3) spikes}, weight history).
+#: the kernel records a spike as four 32-bit integers (source, trial, step, neuron)
+I32_MAX = 2**31 - 1
 
-    ``views``: the spike arrays are views of one buffer of this run (not contiguous), to be copied once."""
+
+class Recorded:
+    """A block's spikes as the kernel wrote them: ``chunks`` of (source, trial, step, neuron) int32 records in
+    step order, with how many of each are written, and ``counts[source, trial]``; sources are the populations,
+    then the inputs."""
+
+    def __init__(self, chunks, counts):
+        self.chunks, self.counts = chunks, counts
+
+
+def record(compiled, steps, rasters, trials, learn, biases, record_weights):
+    """Run the kernel: (:class:`Recorded`, weight history)."""
     st = compiled._c_static
     if st is None:
         st = compiled._c_static = Static(compiled.network, compiled._projs)
     lib, projs, pops, inputs = kernel.load(), compiled._projs, compiled.network.populations, compiled.network.inputs
-    a = st.ptr
-    u = np.zeros(max(1, trials * int(st.state_off[-1])))
-    v = np.zeros_like(u)
-    ref_end = np.full(max(1, trials * int(st.ref_off[-1])), -1, dtype=np.int64)
-    ring = np.zeros(max(1, trials * int(st.ring_off[-1])))
+    if max(steps, trials, st.n_pops + st.n_in, *(p.size for p in pops), *(i.size for i in inputs)) > I32_MAX:
+        raise RankorderError(f"backend 'numpy': a run of {trials} trials x {steps} steps is beyond the compiled "
+                             "loop's 32-bit spike records; compile with engine='numpy'")
+    a, work = st.ptr, compiled._c_work
+    u = work.take(max(1, trials * int(st.state_off[-1])), np.float64, 0.0)
+    v = work.take(u.shape, np.float64, 0.0)
+    ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64, -1)
+    ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64, 0.0)
     pending = np.zeros(max(1, int(st.pending_off[-1])), dtype=np.uint8)
-    spk = np.zeros(max(1, trials * st.neurons), dtype=np.uint8)
+    spk = work.take(max(1, trials * st.neurons), np.uint8, 0)
     pu, pv, pre_end, pring, pspk = [(kernel.addr(buf) + buf.itemsize * trials * off[:-1]).astype(np.uintp)
                                     for buf, off in ((u, st.state_off), (v, st.state_off), (ref_end, st.ref_off),
                                                      (ring, st.ring_off), (spk, st.spk_off))]
@@ -92,21 +109,25 @@ def run(compiled, steps, rasters, trials, learn, biases, record_weights, views=F
     on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
     xs = [np.zeros(p.spec.shape[0]) if o else None for p, o in zip(projs, on)]
     ys = [np.zeros(p.spec.shape[1]) if o else None for p, o in zip(projs, on)]
+    counts = np.zeros((st.n_pops + st.n_in, trials), dtype=np.int64)
     small = {"stable": np.zeros(max(1, st.n_pops), dtype=np.uint8), "rest": np.zeros(max(1, st.n_pops), dtype=np.uint8),
              "fired": np.zeros(max(1, st.n_in + st.n_pops), dtype=np.uint8),
              "x_live": np.zeros(max(1, st.n_proj), dtype=np.uint8), "y_live": np.zeros(max(1, st.n_proj), dtype=np.uint8),
              "clean": kernel.u8([p.clean for p in projs] or [0]), "learn": kernel.u8(on or [0]),
-             "tmp": np.zeros(st.max_post), "n_out": np.zeros(1, dtype=np.int64)}
+             "tmp": np.zeros(st.max_post), "n_out": np.zeros(1, dtype=np.int64), "counts": counts}
     lists = {"bias": kernel.ptrs(bias or [None]), "u": pu, "v": pv, "ref_end": pre_end, "ring": pring, "pending": ppend,
              "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": kernel.ptrs([p.w for p in projs] or [None]),
              "x": kernel.ptrs(xs or [None]), "y": kernel.ptrs(ys or [None]), "shared": shared}
     b = {k: P(kernel.addr(x)) for k, x in (small | lists).items()}
-    out = np.empty((2 * trials * st.neurons + (1 << 16), 4), dtype=np.int64)  # grows (doubling) when a step might not fit
+    # records go into chunks, a new one twice the size when a step might not fit: nothing is copied to grow
+    chunks = [[work.take((2 * trials * st.neurons + (1 << 16), 4), np.int32), 0]]
     history = {p.spec.name: np.empty((steps,) + p.spec.shape) for p in projs
                if p.plasticity is not None} if record_weights else None
     k = 0
     while k < steps:
         k_end = k + 1 if record_weights else steps
+        out = chunks[-1][0]
+        small["n_out"][0] = chunks[-1][1]
         done = lib.ro_run(
             I64(k), I64(k_end), I64(trials), I64(steps),
             I64(st.n_pops), a["size"], a["depth"], a["refractory"], a["reset_interval"], a["reset_offset"],
@@ -117,11 +138,12 @@ def run(compiled, steps, rasters, trials, learn, biases, record_weights, views=F
             b["tmp"],
             b["learn"], a["A_plus"], a["A_minus"], a["dx"], a["dy"], a["w_min"], a["w_max"], a["full"], a["mask"],
             b["x"], b["y"], b["x_live"], b["y_live"], b["clean"],
-            P(kernel.addr(out)), b["n_out"], I64(len(out)))
+            P(kernel.addr(out)), b["n_out"], I64(len(out)), b["counts"])
         if done < 0:
             raise MemoryError("the reference's compiled loop could not allocate its work buffer")
-        if done < k_end:  # the spike buffer is full: grow it and go on from the step it stopped at
-            out = np.concatenate([out, np.empty_like(out)])
+        chunks[-1][1] = int(small["n_out"][0])
+        if done < k_end:  # this chunk is full: go on from the step it stopped at in a new one
+            chunks.append([work.take((2 * len(out), 4), np.int32), 0])
         k = done
         if history is not None and done == k_end:
             for p in projs:
@@ -129,10 +151,43 @@ def run(compiled, steps, rasters, trials, learn, biases, record_weights, views=F
                     history[p.spec.name][k - 1] = p.w
     for p, c in zip(projs, small["clean"]):
         p.clean = bool(c)
-    rec = out[: int(small["n_out"][0])]
-    order = np.argsort(rec[:, 0] * trials + rec[:, 1], kind="stable")
-    rec = rec[order]
-    bounds = np.searchsorted(rec[:, 0], np.arange(st.n_pops + st.n_in + 1))
-    names = [p.name for p in pops] + [inp.name for inp in inputs]
-    own = (lambda a: a) if views else np.ascontiguousarray
-    return {name: own(rec[bounds[i]:bounds[i + 1], 1:]) for i, name in enumerate(names)}, history
+    work.give(u, v, ref_end, ring, spk, *(c for c, n in chunks if not n))
+    return Recorded([(c, n) for c, n in chunks if n], counts), history
+
+
+def spikes(compiled, blocks, pool=None) -> dict[str, np.ndarray]:
+    """``{population or input: (n, 3) spikes}`` of a run from its blocks' records, ``blocks`` being
+    ``[(first trial, Recorded)]`` in trial order: each source's rows sorted by (trial, step, neuron), written
+    once, straight from the records (by ``pool``'s threads, a block each, if given: ctypes releases the GIL)."""
+    net = compiled.network
+    names = [p.name for p in net.populations] + [i.name for i in net.inputs]
+    counts = np.concatenate([r.counts for _, r in blocks], axis=1)  # (sources, trials)
+    ends = np.cumsum(counts, axis=1)
+    starts = ends - counts  # per source and trial: the row its first spike goes to
+    out = {name: np.empty((int(ends[i, -1]) if ends.shape[1] else 0, 3), dtype=np.int64)
+           for i, name in enumerate(names)}
+    dst = kernel.ptrs(list(out.values()))
+    lib = kernel.load()
+
+    def scatter(job):
+        (lo, r), cursor = job
+        for chunk, n in r.chunks:
+            lib.ro_scatter(P(kernel.addr(chunk)), I64(n), I64(r.counts.shape[1]), I64(lo), P(kernel.addr(dst)),
+                           P(kernel.addr(cursor)))
+
+    jobs = []
+    at = 0
+    for lo, r in blocks:
+        t = r.counts.shape[1]
+        jobs.append(((lo, r), np.ascontiguousarray(starts[:, at:at + t])))
+        at += t
+    list(pool.map(scatter, jobs)) if pool is not None else [scatter(j) for j in jobs]
+    compiled._c_work.give(*(c for _, r in blocks for c, _ in r.chunks))
+    compiled._c_work.end_run()
+    return out
+
+
+def run(compiled, steps, rasters, trials, learn, biases, record_weights):
+    """``CompiledNumpy._simulate`` on the C loop: ({population or input: (n, 3) spikes}, weight history)."""
+    recorded, history = record(compiled, steps, rasters, trials, learn, biases, record_weights)
+    return spikes(compiled, [(0, recorded)]), history

@@ -120,6 +120,7 @@ def load():
         _error = f"cannot build or load the kernel: {e}"
         return None
     lib.ro_run.restype = ctypes.c_int64
+    lib.ro_scatter.restype = None
     _lib = lib
     return lib
 

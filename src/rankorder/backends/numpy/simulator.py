@@ -40,6 +40,7 @@ from rankorder.backends.base import Compiled, checked_weights
 from rankorder.errors import RankorderError
 from rankorder.backends.numpy import c_loop, kernel, split
 from rankorder.backends.numpy.declared import DECLARATION
+from rankorder.backends.numpy.workspace import Workspace
 from rankorder.model import Network
 
 SPARSE_DENSITY = 0.25  # an explicit static projection at or below this density delivers through CSR rows
@@ -160,6 +161,7 @@ class CompiledNumpy(Compiled):
         self.threads = threads
         self._projs = [_Proj(p, network.dt) for p in network.projections]
         self._c_static = None  # the C loop's arguments that no run changes (c_loop.Static), built at the first run
+        self._c_work = Workspace()  # the C loop's state buffers and spike records, kept from run to run
         if engine == "c" and kernel.load() is None:
             raise RankorderError(f"backend 'numpy': engine 'c' is not available here: {kernel.error()}")
         self.engine = engine if engine != "auto" else ("c" if kernel.load() is not None else "numpy")
@@ -180,12 +182,11 @@ class CompiledNumpy(Compiled):
             return split.run_blocks(self, steps, rasters, trials, learn, biases, record_weights)
         return self._simulate_block(steps, rasters, trials, learn, biases, record_weights)
 
-    def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights, views=False):
-        """One block of trials; ``views`` (C loop): each population's spikes as a view of the block's own
-        buffer, for split.run_blocks to copy once into the run's arrays."""
+    def _simulate_block(self, steps, rasters, trials, learn, biases, record_weights):
+        """One block of trials, as one run."""
         net = self.network
         if self.engine == "c":
-            return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights, views)
+            return c_loop.run(self, steps, rasters, trials, learn, biases, record_weights)
         pops = net.populations
         idx = {p.name: i for i, p in enumerate(pops)}
         # per population: the ring of inputs in flight, one slot per delay into it (+1)

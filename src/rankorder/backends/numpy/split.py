@@ -19,8 +19,11 @@ The result is that of all trials in one block, bit for bit: a trial's
 operations and their order do not depend on the other trials. What does depend on them is only
 which work is skipped (a population at a fixed point, a projection with no
 spike), now decided per block, and a skip never changes a value. The
-blocks' spikes, ``(trial, step, neuron)`` sorted, are concatenated in block
-order with their trials offset, which is that same order over all trials.
+spikes of all blocks are put in ``(trial, step, neuron)`` order over all
+trials: the C loop's records are written once into the run's arrays, each
+trial's rows after those of the trials before it (``c_loop.spikes``, a block
+per thread); the NumPy loop's blocks, already in that order, are
+concatenated in block order with their trials offset.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ import signal
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+
+from rankorder.backends.numpy import c_loop
 
 #: blocks per thread (C loop): more blocks than threads, so that one slow block (trials of one busy class) does
 #: not leave the other threads idle
@@ -48,30 +53,25 @@ def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tup
     return list(zip(edges[:-1], edges[1:]))
 
 
-def _block(job, lo: int, hi: int) -> dict[str, np.ndarray]:
-    """A block's spikes, their trials already numbered among all trials (in the worker: no serial pass)."""
+def _slices(job, lo: int, hi: int):
+    """The arguments of a run of the trials ``[lo, hi)`` alone."""
     compiled, steps, rasters, learn, biases = job
-    spikes, _ = compiled._simulate_block(steps, {k: r[lo:hi] for k, r in rasters.items()}, hi - lo, learn,
-                                         {k: b[lo:hi] for k, b in biases.items()}, False, compiled.engine == "c")
+    return (steps, {k: r[lo:hi] for k, r in rasters.items()}, hi - lo, learn,
+            {k: b[lo:hi] for k, b in biases.items()}, False)
+
+
+def _block(job, lo: int, hi: int) -> dict[str, np.ndarray]:
+    """A block's spikes on the NumPy loop, their trials already numbered among all trials."""
+    spikes, _ = job[0]._simulate_block(*_slices(job, lo, hi))
     if lo:
-        for s in spikes.values():  # each block's arrays are its own (views of its own buffer, or fresh)
+        for s in spikes.values():
             s[:, 0] += lo
     return spikes
 
 
-def _gather(parts: list[dict[str, np.ndarray]], pool=None) -> dict[str, np.ndarray]:
-    """Each population's blocks, in block order, in one array: the copies made by ``pool``'s threads if given
-    (numpy releases the GIL to copy), so that assembling the result is not a serial pass."""
-    out = {name: np.empty((sum(len(p[name]) for p in parts), 3), dtype=np.int64) for name in parts[0]}
-    jobs = []
-    for name, dst in out.items():
-        at = 0
-        for p in parts:
-            jobs.append((dst[at:at + len(p[name])], p[name]))
-            at += len(p[name])
-    copy = lambda job: np.copyto(*job)  # noqa: E731
-    list(pool.map(copy, jobs)) if pool is not None else [copy(j) for j in jobs]
-    return out
+def _gather(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Each population's blocks, in block order, in one array."""
+    return {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
 
 
 def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray]]:
@@ -120,11 +120,12 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     job = (compiled, steps, rasters, learn, biases)
     if compiled.engine == "c":
         spans = blocks(trials, compiled.threads)
+        record = lambda span: (span[0], c_loop.record(compiled, *_slices(job, *span))[0])  # noqa: E731
         if compiled.threads == 1:
-            spikes = _gather([_block(job, *span) for span in spans])
+            spikes = c_loop.spikes(compiled, [record(span) for span in spans])
         else:
             with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
-                spikes = _gather(list(pool.map(lambda span: _block(job, *span), spans)), pool)
+                spikes = c_loop.spikes(compiled, list(pool.map(record, spans)), pool)
     elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
         spikes = _gather(_in_children(job, blocks(trials, compiled.threads, per_thread=1)))
     else:
