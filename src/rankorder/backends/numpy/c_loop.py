@@ -82,6 +82,16 @@ class Recorded:
         self.chunks, self.counts = chunks, counts
 
 
+def _own(shape, dtype) -> np.ndarray:
+    """Zeros on cache lines of their own: what the kernel writes as it runs, so that blocks running at the same
+    time on other cores never write to one cache line (which would make each core wait for the other's)."""
+    dtype, line = np.dtype(dtype), 64
+    n = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    buf = np.zeros(n + 2 * line, dtype=np.uint8)
+    at = -kernel.addr(buf) % line
+    return buf[at:at + n].view(dtype).reshape(shape)
+
+
 def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     """Run the kernel: (:class:`Recorded`, weight history)."""
     st = compiled._c_static
@@ -96,7 +106,7 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     v = work.take(u.shape, np.float64, 0.0)
     ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64, -1)
     ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64, 0.0)
-    pending = np.zeros(max(1, int(st.pending_off[-1])), dtype=np.uint8)
+    pending = _own(max(1, int(st.pending_off[-1])), np.uint8)
     spk = work.take(max(1, trials * st.neurons), np.uint8, 0)
     pu, pv, pre_end, pring, pspk = [(kernel.addr(buf) + buf.itemsize * trials * off[:-1]).astype(np.uintp)
                                     for buf, off in ((u, st.state_off), (v, st.state_off), (ref_end, st.ref_off),
@@ -109,12 +119,13 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
     xs = [np.zeros(p.spec.shape[0]) if o else None for p, o in zip(projs, on)]
     ys = [np.zeros(p.spec.shape[1]) if o else None for p, o in zip(projs, on)]
-    counts = np.zeros((st.n_pops + st.n_in, trials), dtype=np.int64)
-    small = {"stable": np.zeros(max(1, st.n_pops), dtype=np.uint8), "rest": np.zeros(max(1, st.n_pops), dtype=np.uint8),
-             "fired": np.zeros(max(1, st.n_in + st.n_pops), dtype=np.uint8),
-             "x_live": np.zeros(max(1, st.n_proj), dtype=np.uint8), "y_live": np.zeros(max(1, st.n_proj), dtype=np.uint8),
-             "clean": kernel.u8([p.clean for p in projs] or [0]), "learn": kernel.u8(on or [0]),
-             "tmp": np.zeros(st.max_post), "n_out": np.zeros(1, dtype=np.int64), "counts": counts}
+    counts = _own((st.n_pops + st.n_in, trials), np.int64)
+    small = {"stable": _own(max(1, st.n_pops), np.uint8), "rest": _own(max(1, st.n_pops), np.uint8),
+             "fired": _own(max(1, st.n_in + st.n_pops), np.uint8),
+             "x_live": _own(max(1, st.n_proj), np.uint8), "y_live": _own(max(1, st.n_proj), np.uint8),
+             "clean": _own(max(1, st.n_proj), np.uint8), "learn": kernel.u8(on or [0]),
+             "tmp": _own(st.max_post, np.float64), "n_out": _own(1, np.int64), "counts": counts}
+    small["clean"][:len(projs)] = [p.clean for p in projs]
     lists = {"bias": kernel.ptrs(bias or [None]), "u": pu, "v": pv, "ref_end": pre_end, "ring": pring, "pending": ppend,
              "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": kernel.ptrs([p.w for p in projs] or [None]),
              "x": kernel.ptrs(xs or [None]), "y": kernel.ptrs(ys or [None]), "shared": shared}
