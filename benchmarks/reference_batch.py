@@ -1,8 +1,10 @@
 """Batched test trials on the reference, on one thread and on two (the numpy backend's setting ``threads``).
 
 Two workloads, each trained once (learning runs have one trial and run on one thread), then the same test
-batch, on the same compiled network and weights, run with ``threads=1`` and ``threads=2``, and once more as one
-block on one thread (``one_block``: how a batch ran before it was split), alternately ``--repeats`` times:
+batch, on the same compiled network and weights, run with ``threads=1`` and ``threads=2`` alternately
+``--repeats`` times each, then ``--repeats`` times as one block on one thread (``one_block``: how a batch ran
+before it was split). The first ``threads=1`` run is the compiled network's first test run: it touches its
+memory for the first time (``first_test_run_s``); the others reuse its workspace (backends/numpy/workspace.py).
 
 - ``traversals_400``: the traversal network (3 features, 2 objects), 400 test traversals;
 - ``scale_77x64``: the traversal network at 77 classes x 64 features, 2 training and 2 test traversals per
@@ -39,7 +41,7 @@ from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
 from rankorder.traversal import test_stimulus, traversal_network  # noqa: E402
 
 OUT = common.RESULTS / "reference_batch.json"
-BLOCKS = split.BLOCKS_PER_THREAD
+C_BLOCKS = split.c_blocks
 
 
 def traversals_400(trials_per_object: int = 200, train: int = 50):
@@ -63,7 +65,8 @@ def scale_77x64(n_features: int = 64, n_classes: int = 77, train: int = 2, test:
 WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 
 
-#: what is timed: (threads, blocks per thread); "one_block" is a one-thread run as before runs were split
+#: what is timed: (threads, blocks or None for the C loop's own split.c_blocks); "one_block" is a one-thread run
+#: as before runs were split
 VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
 
 
@@ -76,29 +79,36 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
     runs = {v: [] for v in VARIANTS}
     want = None  # the first run's spikes and decisions; every other run is compared with them, then dropped
     same_spikes = same_decisions = True
-    for _ in range(repeats):
-        for v, (threads, per_thread) in VARIANTS.items():
-            compiled.threads, split.BLOCKS_PER_THREAD = threads, per_thread or BLOCKS
-            w0, c0, u0 = time.perf_counter(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
+    # threads 1 and 2 alternate (they run the same blocks, so each reuses the other's workspace); one_block's
+    # single block needs buffers of other sizes, so its runs come after theirs
+    order = [v for _ in range(repeats) for v in ("threads_1", "threads_2")] + ["one_block"] * repeats
+    for v in order:
+        threads, n_blocks = VARIANTS[v]
+        compiled.threads = threads
+        split.c_blocks = (lambda t: n_blocks) if n_blocks else C_BLOCKS
+        w0, c0, u0 = time.perf_counter(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
+        try:
             r = compiled.run(steps, stim)
-            u1 = resource.getrusage(resource.RUSAGE_SELF)
-            # user and system CPU apart: the system's share is the kernel's work on first-touched memory
-            runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
-                            "user_s": u1.ru_utime - u0.ru_utime, "system_s": u1.ru_stime - u0.ru_stime,
-                            "minor_page_faults": u1.ru_minflt - u0.ru_minflt})
-            got = (r.spikes, r.decisions())
-            del r
-            if want is None:
-                want = got
-            same_spikes &= got[0].keys() == want[0].keys() and all(np.array_equal(want[0][k], got[0][k])
-                                                                   for k in want[0])
-            same_decisions &= bool(np.array_equal(want[1], got[1]))
-            del got
-    split.BLOCKS_PER_THREAD = BLOCKS
+        finally:
+            split.c_blocks = C_BLOCKS
+        u1 = resource.getrusage(resource.RUSAGE_SELF)
+        # user and system CPU apart: the system's share is the kernel's work on first-touched memory
+        runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
+                        "user_s": u1.ru_utime - u0.ru_utime, "system_s": u1.ru_stime - u0.ru_stime,
+                        "minor_page_faults": u1.ru_minflt - u0.ru_minflt})
+        got = (r.spikes, r.decisions())
+        del r
+        if want is None:
+            want = got
+        same_spikes &= got[0].keys() == want[0].keys() and all(np.array_equal(want[0][k], got[0][k])
+                                                               for k in want[0])
+        same_decisions &= bool(np.array_equal(want[1], got[1]))
+        del got
     best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
     return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
             "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
-            "blocks_per_thread": BLOCKS, "train_s": train_s, "repeats": repeats,
+            "blocks": {"threads_1": C_BLOCKS(1), "threads_2": C_BLOCKS(2), "one_block": 1},
+            "first_test_run_s": runs["threads_1"][0]["wall_s"], "train_s": train_s, "repeats": repeats,
             **{v: {"best_wall_s": best[v], "runs": runs[v]} for v in VARIANTS},
             "speedup": best["threads_1"] / best["threads_2"],
             "speedup_over_one_block": best["one_block"] / best["threads_2"],

@@ -101,7 +101,7 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
     monkeypatch.setattr(c_loop, "record", lambda compiled, *a: calls.append(a[2]) or record(compiled, *a))
     steps = runs[0]["steps"]
     batch = {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)}
-    for engine, threads, blocks, fork_work in [("c", 3, [1] * 7, 0), ("c", 1, [1, 2, 2, 2], 0), ("numpy", 1, [7], 0),
+    for engine, threads, blocks, fork_work in [("c", 3, [1] * 5 + [2], 0), ("c", 1, [1, 2, 2, 2], 0), ("numpy", 1, [7], 0),
                                                ("numpy", 3, [2, 2, 3], 0), ("numpy", 3, [7], 7 * steps * 2 + 1)]:
         monkeypatch.setattr(split, "FORK_WORK", fork_work)  # the last: one neuron-step short of forking
         if engine not in engines():
@@ -120,12 +120,18 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
 
 def test_blocks_cover_every_trial_once_in_order():
     for trials in (2, 3, 7, 400):
-        for threads in (1, 2, 3, 16):
-            spans = split.blocks(trials, threads)
+        for n in (1, 2, 3, 4, 6, 32):
+            spans = split.blocks(trials, n)
             assert spans[0][0] == 0 and spans[-1][1] == trials
             assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
             assert all(hi > lo for lo, hi in spans)
-            assert len(spans) == min(trials, threads * split.BLOCKS_PER_THREAD)
+            assert len(spans) == min(trials, n)
+            assert max(hi - lo for lo, hi in spans) - min(hi - lo for lo, hi in spans) <= 1
+
+
+def test_one_and_two_threads_run_the_same_blocks_and_more_threads_two_each():
+    assert split.c_blocks(1) == split.c_blocks(2) == split.MIN_BLOCKS == 4
+    assert [split.c_blocks(t) for t in (3, 8)] == [6, 16]
 
 
 def test_threads_setting_is_declared_with_the_cores_as_default_and_checked():
@@ -159,6 +165,7 @@ def test_reference_batch_benchmark_records_both_thread_counts(tmp_path):
     w = json.loads((tmp_path / "reference_batch.json").read_text())["workloads"]["traversals_400"]
     assert w["test_trials"] == 400 and w["identical_decisions"] and w["identical_spikes"] and w["decided"] > 0
     assert w["speedup"] == w["threads_1"]["best_wall_s"] / w["threads_2"]["best_wall_s"]
+    assert w["first_test_run_s"] == w["threads_1"]["runs"][0]["wall_s"] and w["blocks"]["threads_2"] == 4
     assert len(w["load_average_before"]) == len(w["load_average_after"]) == 3
 
 

@@ -54,3 +54,18 @@ def test_reused_buffers_give_a_fresh_network_s_results_and_leave_earlier_results
     assert not new  # the last batch found every buffer it needed kept
     assert all(np.array_equal(copy[k], first.spikes[k]) for k in copy)  # results are never workspace memory
     assert 0 < kept._c_work.kept_bytes
+
+
+def test_a_lent_array_comes_back_only_when_it_and_every_view_of_it_are_freed():
+    w = Workspace()
+    a = w.lend((4, 3), np.int64)
+    a[:] = 7
+    at = a.__array_interface__["data"][0]
+    view = a[1:]
+    del a
+    assert w.kept_bytes == 0  # the view still holds it
+    b = w.take((4, 3), np.int64)
+    assert not np.shares_memory(b, view) and np.all(view == 7)
+    del view
+    assert w.kept_bytes == 96
+    assert w.take((2, 3), np.int64).__array_interface__["data"][0] == at  # the lent buffer is reused

@@ -5,7 +5,7 @@ masks) is built once per compiled network (:class:`Static`). Per run only the st
 buffer per kind (u, v, refractory ends, input rings, spikes), with each population's pointer an offset into
 it, so that a run costs little besides the loop itself, also when a batch runs in many blocks (split.py).
 The state buffers and the spike records are taken from the compiled network's workspace (workspace.py)
-and given back: only the spikes returned are new memory.
+and given back; the spike arrays returned are lent from it, and come back when the caller drops them.
 """
 
 from __future__ import annotations
@@ -175,8 +175,8 @@ def spikes(compiled, blocks, pool=None) -> dict[str, np.ndarray]:
     counts = np.concatenate([r.counts for _, r in blocks], axis=1)  # (sources, trials)
     ends = np.cumsum(counts, axis=1)
     starts = ends - counts  # per source and trial: the row its first spike goes to
-    out = {name: np.empty((int(ends[i, -1]) if ends.shape[1] else 0, 3), dtype=np.int64)
-           for i, name in enumerate(names)}
+    work = compiled._c_work
+    out = {name: work.lend((int(ends[i, -1]) if ends.shape[1] else 0, 3), np.int64) for i, name in enumerate(names)}
     dst = kernel.ptrs(list(out.values()))
     lib = kernel.load()
 
@@ -193,8 +193,8 @@ def spikes(compiled, blocks, pool=None) -> dict[str, np.ndarray]:
         jobs.append(((lo, r), np.ascontiguousarray(starts[:, at:at + t])))
         at += t
     list(pool.map(scatter, jobs)) if pool is not None else [scatter(j) for j in jobs]
-    compiled._c_work.give(*(c for _, r in blocks for c, _ in r.chunks))
-    compiled._c_work.end_run()
+    work.give(*(c for _, r in blocks for c, _ in r.chunks))
+    work.end_run()
     return out
 
 

@@ -4,10 +4,11 @@ Trials of one run are independent copies of the network sharing its weights
 (docs/semantics.md), and a run with several trials never learns, so each
 block of trials is a run of its own: the same step loop on the same weights,
 with its own state. The C loop runs ``BLOCKS_PER_THREAD`` blocks per thread,
-called from a pool of threads (the kernel is reentrant and ctypes releases
-the GIL for the call); on one thread too, since a block's state stays in
-the CPU's caches from step to step where all trials' would not (``one_block``
-against ``threads_1`` in benchmarks/results/reference_batch.json). The
+and at least ``MIN_BLOCKS``, called from a pool of threads (the kernel is
+reentrant and ctypes releases the GIL for the call); on one thread too,
+since a block's state stays in the CPU's caches from step to step where all
+trials' would not (``one_block`` against ``threads_1`` in
+benchmarks/results/reference_batch.json). The
 NumPy loop holds the GIL between its array operations, so threads do not
 speed it up, and its cost per step hardly depends on a block's size, so
 blocks do not either: with ``threads`` > 1 a batch of at least ``FORK_WORK``
@@ -37,18 +38,25 @@ import numpy as np
 
 from rankorder.backends.numpy import c_loop
 
-#: blocks per thread (C loop): more blocks than threads, so that one slow block (trials of one busy class) does
-#: not leave the other threads idle
-BLOCKS_PER_THREAD = 4
+#: the C loop: blocks per thread, and at least ``MIN_BLOCKS`` blocks (on one thread too, since a block's state
+#: stays in the CPU's caches from step to step where all trials' would not): one and two threads run the same
+#: four blocks. More blocks than threads, so that one slow block (trials of one busy class) does not leave the
+#: other threads idle; not many more, since each block has its own set-up.
+BLOCKS_PER_THREAD = 2
+MIN_BLOCKS = 4
 #: NumPy loop: the neuron-steps (trials x steps x neurons) from which a batch is split across processes; below,
 #: forking and sending spikes back cost more than they save (about a second of the loop)
 FORK_WORK = 200_000_000
 
 
-def blocks(trials: int, threads: int, per_thread: int | None = None) -> list[tuple[int, int]]:
-    """Contiguous ``[lo, hi)`` blocks of trials, as equal as can be, at most ``per_thread`` (default
-    BLOCKS_PER_THREAD) per thread."""
-    n = min(trials, threads * (per_thread or BLOCKS_PER_THREAD))
+def c_blocks(threads: int) -> int:
+    """How many blocks the C loop splits a batch into on ``threads`` threads."""
+    return max(MIN_BLOCKS, BLOCKS_PER_THREAD * threads)
+
+
+def blocks(trials: int, n: int) -> list[tuple[int, int]]:
+    """``n`` (at most ``trials``) contiguous ``[lo, hi)`` blocks of trials, as equal as can be."""
+    n = min(trials, n)
     edges = [trials * i // n for i in range(n + 1)]
     return list(zip(edges[:-1], edges[1:]))
 
@@ -119,7 +127,7 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     """``compiled._simulate`` of a run with several trials and no learning, on ``compiled.threads`` threads."""
     job = (compiled, steps, rasters, learn, biases)
     if compiled.engine == "c":
-        spans = blocks(trials, compiled.threads)
+        spans = blocks(trials, c_blocks(compiled.threads))
         record = lambda span: (span[0], c_loop.record(compiled, *_slices(job, *span))[0])  # noqa: E731
         if compiled.threads == 1:
             spikes = c_loop.spikes(compiled, [record(span) for span in spans])
@@ -127,7 +135,7 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
             with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
                 spikes = c_loop.spikes(compiled, list(pool.map(record, spans)), pool)
     elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
-        spikes = _gather(_in_children(job, blocks(trials, compiled.threads, per_thread=1)))
+        spikes = _gather(_in_children(job, blocks(trials, compiled.threads)))
     else:
         spikes = _block(job, 0, trials)
     history = None

@@ -1,18 +1,21 @@
-"""The C loop's work arrays, kept by a compiled network from run to run (its state buffers and spike records).
+"""The C loop's memory, kept by a compiled network from run to run: state buffers, spike records, spike arrays.
 
 Memory a process touches for the first time costs a page fault per page,
 and on the machines measured here (docs/performance.md) that costs more
 than the loop's own work on it, and does not divide between threads. So a
 run takes its buffers from here and gives them back when done: the blocks
 of a batch (split.py) reuse each other's state buffers, and the next run
-reuses this one's records. Only the spikes returned to the caller are new
-memory each run.
+reuses this one's records. The spike arrays a run returns are lent
+(``lend``): their memory comes back here when the caller has dropped the
+array and every view of it, for a later run to reuse; an array the caller
+keeps is never touched again.
 
 Kept between runs: at most the bytes the last run took, its most recently
-returned arrays first (``end_run``); the rest is freed. Deleting the
-compiled network frees it all. Every array is filled before it is read
-(state) or only read where the kernel wrote it (records), so reuse changes
-no result.
+returned buffers first (``end_run``); the rest is freed. Spike arrays
+dropped after a run come back and are kept until the next run's end.
+Deleting the compiled network and its results frees it all. Every array is
+filled before it is read (state) or only read where the kernel wrote it
+(records, spikes), so reuse changes no result.
 """
 
 from __future__ import annotations
@@ -26,11 +29,32 @@ def _new(nbytes: int) -> np.ndarray:
     return np.empty(max(nbytes, 1), dtype=np.uint8)
 
 
+def _root(a: np.ndarray) -> np.ndarray:
+    while a.base is not None:
+        a = a.base
+    return a
+
+
+class _Lent:
+    """The owner of a lent array's memory (its ``base``): gives the buffer back when the last view is freed."""
+
+    def __init__(self, work: "Workspace", buf: np.ndarray, a: np.ndarray):
+        self._work, self._buf = work, buf
+        self.__array_interface__ = {"data": (a.__array_interface__["data"][0], False), "shape": a.shape,
+                                    "typestr": a.dtype.str, "version": 3}
+
+    def __del__(self):
+        try:
+            self._work.give(self._buf)
+        except Exception:  # noqa: BLE001 - at interpreter exit the workspace may already be gone
+            pass
+
+
 class Workspace:
     """Flat byte buffers of any size: ``take`` one at least as large as asked, ``give`` it back."""
 
     def __init__(self):
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # a lent array may be freed, and come back, while the lock is held
         self._free: list[np.ndarray] = []  # in the order they were given back
         self._taken = 0  # bytes taken since the last end_run
 
@@ -50,14 +74,16 @@ class Workspace:
             a.fill(fill)
         return a
 
+    def lend(self, shape, dtype) -> np.ndarray:
+        """An array for the caller to keep, on a buffer that comes back here when it is freed (its contents
+        are undefined)."""
+        a = self.take(shape, dtype)
+        return np.asarray(_Lent(self, _root(a), a))
+
     def give(self, *arrays: np.ndarray) -> None:
         """Give back arrays from ``take`` (each as the whole buffer it was made on)."""
         with self._lock:
-            for a in arrays:
-                buf = a
-                while buf.base is not None:
-                    buf = buf.base
-                self._free.append(buf)
+            self._free.extend(_root(a) for a in arrays)
 
     def end_run(self) -> None:
         """Keep at most the bytes taken since the last call, the most recently given back first."""
