@@ -11,6 +11,7 @@ and given back; the spike arrays returned are lent from it, and come back when t
 from __future__ import annotations
 
 import ctypes
+import math
 
 import numpy as np
 
@@ -67,6 +68,7 @@ class Static:
         self.pending_off = _offsets(depth)
         self.spk_off = _offsets([i.size for i in inputs] + sizes)
         self.neurons = int(self.spk_off[-1])  # per trial, inputs included: every one may spike in a step
+        self.largest = max([self.n_pops + self.n_in] + sizes + [i.size for i in inputs])
 
 
 #: the kernel records a spike as four 32-bit integers (source, trial, step, neuron)
@@ -82,14 +84,18 @@ class Recorded:
         self.chunks, self.counts = chunks, counts
 
 
-def _own(shape, dtype) -> np.ndarray:
-    """Zeros on cache lines of their own: what the kernel writes as it runs, so that blocks running at the same
-    time on other cores never write to one cache line (which would make each core wait for the other's)."""
-    dtype, line = np.dtype(dtype), 64
-    n = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-    buf = np.zeros(n + 2 * line, dtype=np.uint8)
-    at = -kernel.addr(buf) % line
-    return buf[at:at + n].view(dtype).reshape(shape)
+def _own(specs: dict) -> dict[str, np.ndarray]:
+    """Zeros of ``{name: (shape, dtype)}``, each on cache lines of its own, carved from one buffer: what the
+    kernel writes as it runs, so that blocks running at the same time on other cores never write to one cache
+    line (which makes each core wait for the other's)."""
+    line = 64
+    sizes = {k: math.prod(shape) * np.dtype(dt).itemsize for k, (shape, dt) in specs.items()}
+    buf = np.zeros(sum(-(-n // line) * line for n in sizes.values()) + 2 * line, dtype=np.uint8)
+    at, out = -kernel.addr(buf) % line, {}
+    for k, (shape, dt) in specs.items():
+        out[k] = buf[at:at + sizes[k]].view(dt).reshape(shape)
+        at += -(-sizes[k] // line) * line
+    return out
 
 
 def record(compiled, steps, rasters, trials, learn, biases, record_weights):
@@ -98,7 +104,7 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     if st is None:
         st = compiled._c_static = Static(compiled.network, compiled._projs)
     lib, projs, pops, inputs = kernel.load(), compiled._projs, compiled.network.populations, compiled.network.inputs
-    if max(steps, trials, st.n_pops + st.n_in, *(p.size for p in pops), *(i.size for i in inputs)) > I32_MAX:
+    if max(steps, trials, st.largest) > I32_MAX:
         raise RankorderError(f"backend 'numpy': a run of {trials} trials x {steps} steps is beyond the compiled "
                              "loop's 32-bit spike records; compile with engine='numpy'")
     a, work = st.ptr, compiled._c_work
@@ -106,26 +112,26 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     v = work.take(u.shape, np.float64, 0.0)
     ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64, -1)
     ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64, 0.0)
-    pending = _own(max(1, int(st.pending_off[-1])), np.uint8)
     spk = work.take(max(1, trials * st.neurons), np.uint8, 0)
     pu, pv, pre_end, pring, pspk = [(kernel.addr(buf) + buf.itemsize * trials * off[:-1]).astype(np.uintp)
                                     for buf, off in ((u, st.state_off), (v, st.state_off), (ref_end, st.ref_off),
                                                      (ring, st.ring_off), (spk, st.spk_off))]
+    on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
+    n_pops, n_proj, u8 = (max(1, st.n_pops),), (max(1, st.n_proj),), np.uint8
+    small = _own({"stable": (n_pops, u8), "rest": (n_pops, u8), "fired": ((max(1, st.n_in + st.n_pops),), u8),
+                  "x_live": (n_proj, u8), "y_live": (n_proj, u8), "clean": (n_proj, u8),
+                  "tmp": ((st.max_post,), np.float64), "n_out": ((1,), np.int64),
+                  "counts": ((st.n_pops + st.n_in, trials), np.int64), "pending": ((max(1, int(st.pending_off[-1])),), u8)})
+    small["clean"][:len(projs)] = [p.clean for p in projs]
+    small["learn"] = kernel.u8(on or [0])
+    counts, pending = small["counts"], small.pop("pending")
     ppend = (kernel.addr(pending) + st.pending_off[:-1]).astype(np.uintp)
     # a bias shared by every trial is passed once (run_biases broadcasts it: stride 0 over trials)
     shared = kernel.u8([biases[p.name].strides[0] == 0 for p in pops] or [0])
     bias = [kernel.f64(biases[p.name][0] if sh else biases[p.name]) for p, sh in zip(pops, shared)]
     raster = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
-    on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
     xs = [np.zeros(p.spec.shape[0]) if o else None for p, o in zip(projs, on)]
     ys = [np.zeros(p.spec.shape[1]) if o else None for p, o in zip(projs, on)]
-    counts = _own((st.n_pops + st.n_in, trials), np.int64)
-    small = {"stable": _own(max(1, st.n_pops), np.uint8), "rest": _own(max(1, st.n_pops), np.uint8),
-             "fired": _own(max(1, st.n_in + st.n_pops), np.uint8),
-             "x_live": _own(max(1, st.n_proj), np.uint8), "y_live": _own(max(1, st.n_proj), np.uint8),
-             "clean": _own(max(1, st.n_proj), np.uint8), "learn": kernel.u8(on or [0]),
-             "tmp": _own(st.max_post, np.float64), "n_out": _own(1, np.int64), "counts": counts}
-    small["clean"][:len(projs)] = [p.clean for p in projs]
     lists = {"bias": kernel.ptrs(bias or [None]), "u": pu, "v": pv, "ref_end": pre_end, "ring": pring, "pending": ppend,
              "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": kernel.ptrs([p.w for p in projs] or [None]),
              "x": kernel.ptrs(xs or [None]), "y": kernel.ptrs(ys or [None]), "shared": shared}
@@ -166,10 +172,11 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     return Recorded([(c, n) for c, n in chunks if n], counts), history
 
 
-def spikes(compiled, blocks, pool=None) -> dict[str, np.ndarray]:
+def spikes(compiled, blocks, each=None) -> dict[str, np.ndarray]:
     """``{population or input: (n, 3) spikes}`` of a run from its blocks' records, ``blocks`` being
     ``[(first trial, Recorded)]`` in trial order: each source's rows sorted by (trial, step, neuron), written
-    once, straight from the records (by ``pool``'s threads, a block each, if given: ctypes releases the GIL)."""
+    once, straight from the records, a block at a time by ``each(fn, items)`` (split.py's threads; ctypes
+    releases the GIL), or in turn."""
     net = compiled.network
     names = [p.name for p in net.populations] + [i.name for i in net.inputs]
     counts = np.concatenate([r.counts for _, r in blocks], axis=1)  # (sources, trials)
@@ -192,7 +199,7 @@ def spikes(compiled, blocks, pool=None) -> dict[str, np.ndarray]:
         t = r.counts.shape[1]
         jobs.append(((lo, r), np.ascontiguousarray(starts[:, at:at + t])))
         at += t
-    list(pool.map(scatter, jobs)) if pool is not None else [scatter(j) for j in jobs]
+    (each or (lambda fn, items: [fn(x) for x in items]))(scatter, jobs)
     work.give(*(c for _, r in blocks for c, _ in r.chunks))
     work.end_run()
     return out

@@ -32,7 +32,8 @@ from __future__ import annotations
 import os
 import pickle
 import signal
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 
@@ -123,17 +124,53 @@ def _in_children(job, spans: list[tuple[int, int]]) -> list[dict[str, np.ndarray
                 pass
 
 
+def _pool(compiled) -> ThreadPoolExecutor:
+    """The compiled network's pool of ``threads - 1`` threads, kept from run to run (starting threads for every
+    run costs about a millisecond)."""
+    threads, pool = compiled._c_pool or (None, None)
+    if threads != compiled.threads:
+        if pool is not None:
+            pool.shutdown(wait=False)
+        pool = ThreadPoolExecutor(compiled.threads - 1, thread_name_prefix="rankorder-numpy")
+        compiled._c_pool = (compiled.threads, pool)
+    return pool
+
+
+def _serial(fn, items) -> list:
+    return [fn(x) for x in items]
+
+
+def _in_threads(compiled, fn, items) -> list:
+    """``[fn(x) for x in items]`` on the calling thread and ``threads - 1`` of the pool's, each taking the next
+    item when done with one (the caller works too, rather than wait: waking an idle core costs time)."""
+    out, todo, lock = [None] * len(items), iter(range(len(items))), threading.Lock()
+
+    def work():
+        while True:
+            with lock:
+                i = next(todo, None)
+            if i is None:
+                return
+            out[i] = fn(items[i])
+
+    helpers = [_pool(compiled).submit(work) for _ in range(min(compiled.threads, len(items)) - 1)]
+    try:
+        work()
+    finally:
+        wait(helpers)  # none is left running on the network, also when this thread's item failed
+    for h in helpers:
+        h.result()  # an item that failed in a pool thread raises here
+    return out
+
+
 def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     """``compiled._simulate`` of a run with several trials and no learning, on ``compiled.threads`` threads."""
     job = (compiled, steps, rasters, learn, biases)
     if compiled.engine == "c":
         spans = blocks(trials, c_blocks(compiled.threads))
         record = lambda span: (span[0], c_loop.record(compiled, *_slices(job, *span))[0])  # noqa: E731
-        if compiled.threads == 1:
-            spikes = c_loop.spikes(compiled, [record(span) for span in spans])
-        else:
-            with ThreadPoolExecutor(min(compiled.threads, len(spans))) as pool:
-                spikes = c_loop.spikes(compiled, list(pool.map(record, spans)), pool)
+        each = _serial if compiled.threads == 1 else (lambda fn, items: _in_threads(compiled, fn, items))
+        spikes = c_loop.spikes(compiled, each(record, spans), each)
     elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
         spikes = _gather(_in_children(job, blocks(trials, compiled.threads)))
     else:

@@ -20,6 +20,7 @@ filled before it is read (state) or only read where the kernel wrote it
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
@@ -62,7 +63,7 @@ class Workspace:
         """An array of ``shape`` and ``dtype`` on a kept buffer (the smallest that fits) or a new one;
         ``fill``: its value everywhere (else its contents are undefined)."""
         dtype = np.dtype(dtype)
-        n = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+        n = math.prod(shape if isinstance(shape, tuple) else (shape,)) * dtype.itemsize
         with self._lock:
             fits = [i for i, b in enumerate(self._free) if b.nbytes >= n]
             buf = self._free.pop(min(fits, key=lambda i: self._free[i].nbytes)) if fits else None
