@@ -50,6 +50,17 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
     for (i64 s = 0; s < n_inputs; s++) total_neurons += in_size[s] * trials; /* inputs are recorded too */
     i64 *cols = malloc((size_t)max_size * sizeof(i64)); /* the post neurons that spiked, ascending */
     if (!cols) return -1;
+    if (k_start == 0) { /* a run's first call sets its state: the buffers may hold an earlier run's */
+        for (i64 p = 0; p < n_pops; p++) {
+            i64 n = size[p] * trials;
+            memset(u[p], 0, (size_t)n * sizeof(double));
+            memset(v[p], 0, (size_t)n * sizeof(double));
+            memset(ring[p], 0, (size_t)(depth[p] * n) * sizeof(double));
+            memset(spk[n_inputs + p], 0, (size_t)n);
+            for (i64 i = 0; refractory[p] && i < n; i++) ref_end[p][i] = -1;
+        }
+        for (i64 s = 0; s < n_inputs; s++) memset(spk[s], 0, (size_t)(in_size[s] * trials));
+    }
     for (i64 k = k_start; k < k_end; k++) {
         if (cap - *n_out < total_neurons) { free(cols); return k; }
         /* 1. inputs */

@@ -69,6 +69,15 @@ class Static:
         self.spk_off = _offsets([i.size for i in inputs] + sizes)
         self.neurons = int(self.spk_off[-1])  # per trial, inputs included: every one may spike in a step
         self.largest = max([self.n_pops + self.n_in] + sizes + [i.size for i in inputs])
+        self._weights = (None, None)
+
+    def weight_ptrs(self, projs) -> np.ndarray:
+        """The projections' weight pointers, made again only when a weight array is replaced (set_weights)."""
+        ws, ptrs = self._weights
+        if ws is None or any(a is not p.w for a, p in zip(ws, projs)):
+            ws = [p.w for p in projs]
+            self._weights = ws, kernel.ptrs(ws or [None])
+        return self._weights[1]
 
 
 #: the kernel records a spike as four 32-bit integers (source, trial, step, neuron)
@@ -108,11 +117,12 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
         raise RankorderError(f"backend 'numpy': a run of {trials} trials x {steps} steps is beyond the compiled "
                              "loop's 32-bit spike records; compile with engine='numpy'")
     a, work = st.ptr, compiled._c_work
-    u = work.take(max(1, trials * int(st.state_off[-1])), np.float64, 0.0)
-    v = work.take(u.shape, np.float64, 0.0)
-    ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64, -1)
-    ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64, 0.0)
-    spk = work.take(max(1, trials * st.neurons), np.uint8, 0)
+    # set by the kernel's first call (0; refractory ends -1), outside the GIL
+    u = work.take(max(1, trials * int(st.state_off[-1])), np.float64)
+    v = work.take(u.shape, np.float64)
+    ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64)
+    ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64)
+    spk = work.take(max(1, trials * st.neurons), np.uint8)
     pu, pv, pre_end, pring, pspk = [(kernel.addr(buf) + buf.itemsize * trials * off[:-1]).astype(np.uintp)
                                     for buf, off in ((u, st.state_off), (v, st.state_off), (ref_end, st.ref_off),
                                                      (ring, st.ring_off), (spk, st.spk_off))]
@@ -133,7 +143,7 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
     xs = [np.zeros(p.spec.shape[0]) if o else None for p, o in zip(projs, on)]
     ys = [np.zeros(p.spec.shape[1]) if o else None for p, o in zip(projs, on)]
     lists = {"bias": kernel.ptrs(bias or [None]), "u": pu, "v": pv, "ref_end": pre_end, "ring": pring, "pending": ppend,
-             "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": kernel.ptrs([p.w for p in projs] or [None]),
+             "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": st.weight_ptrs(projs),
              "x": kernel.ptrs(xs or [None]), "y": kernel.ptrs(ys or [None]), "shared": shared}
     b = {k: P(kernel.addr(x)) for k, x in (small | lists).items()}
     # records go into chunks, a new one twice the size when a step might not fit: nothing is copied to grow

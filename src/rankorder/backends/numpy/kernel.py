@@ -136,7 +136,7 @@ def addr(a: np.ndarray | None) -> int:
 
 def ptrs(arrays) -> np.ndarray:
     """An array of the data pointers of ``arrays`` (None -> NULL), to pass as ``T **``."""
-    return np.array([addr(a) for a in arrays], dtype=np.uintp)
+    return np.array([0 if a is None else a.__array_interface__["data"][0] for a in arrays], dtype=np.uintp)
 
 
 def i64(values) -> np.ndarray:
