@@ -12,12 +12,12 @@ pytestmark = pytest.mark.skipif(kernel.load() is None, reason="the C loop is not
 
 def test_take_fills_reuses_the_smallest_fit_and_end_run_keeps_what_the_run_took():
     w = Workspace()
-    a = w.take((3, 4), np.float64, 1.5)
-    assert a.shape == (3, 4) and a.dtype == np.float64 and np.all(a == 1.5)
+    a = w.take((3, 4), np.float64)
+    assert a.shape == (3, 4) and a.dtype == np.float64
     big, small = w.take(1000, np.uint8), w.take(200, np.uint8)
     w.give(a, big, small)
-    b = w.take((5,), np.int64, -1)  # 40 bytes: the 96-byte buffer of `a` is the smallest that fits
-    assert np.shares_memory(a, b) and np.all(b == -1) and np.all(a.ravel()[:5].view(np.int64) == -1)
+    b = w.take((5,), np.int64)  # 40 bytes: the 96-byte buffer of `a` is the smallest that fits
+    assert np.shares_memory(a, b) and b.shape == (5,) and b.dtype == np.int64
     c = w.take(150, np.uint8)
     assert np.shares_memory(c, small)
     w.give(b, c)

@@ -20,6 +20,8 @@ filled before it is read (state) or only read where the kernel wrote it
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 import threading
 
@@ -56,24 +58,22 @@ class Workspace:
 
     def __init__(self):
         self._lock = threading.RLock()  # a lent array may be freed, and come back, while the lock is held
-        self._free: list[np.ndarray] = []  # in the order they were given back
+        self._free: list[tuple[int, int, np.ndarray]] = []  # (bytes, when given back, buffer), sorted
+        self._given = itertools.count()
         self._taken = 0  # bytes taken since the last end_run
 
-    def take(self, shape, dtype, fill=None) -> np.ndarray:
-        """An array of ``shape`` and ``dtype`` on a kept buffer (the smallest that fits) or a new one;
-        ``fill``: its value everywhere (else its contents are undefined)."""
+    def take(self, shape, dtype) -> np.ndarray:
+        """An array of ``shape`` and ``dtype`` (contents undefined) on a kept buffer, the smallest that fits, or
+        on a new one."""
         dtype = np.dtype(dtype)
         n = math.prod(shape if isinstance(shape, tuple) else (shape,)) * dtype.itemsize
         with self._lock:
-            fits = [i for i, b in enumerate(self._free) if b.nbytes >= n]
-            buf = self._free.pop(min(fits, key=lambda i: self._free[i].nbytes)) if fits else None
+            i = bisect.bisect_left(self._free, (n, -1))
+            buf = self._free.pop(i)[2] if i < len(self._free) else None
             self._taken += n if buf is None else buf.nbytes
         if buf is None:
             buf = _new(n)
-        a = buf[:n].view(dtype).reshape(shape)
-        if fill is not None:
-            a.fill(fill)
-        return a
+        return buf[:n].view(dtype).reshape(shape)
 
     def lend(self, shape, dtype) -> np.ndarray:
         """An array for the caller to keep, on a buffer that comes back here when it is freed (its contents
@@ -84,19 +84,21 @@ class Workspace:
     def give(self, *arrays: np.ndarray) -> None:
         """Give back arrays from ``take`` (each as the whole buffer it was made on)."""
         with self._lock:
-            self._free.extend(_root(a) for a in arrays)
+            for a in arrays:
+                buf = _root(a)
+                bisect.insort(self._free, (buf.nbytes, next(self._given), buf))
 
     def end_run(self) -> None:
         """Keep at most the bytes taken since the last call, the most recently given back first."""
         with self._lock:
             kept, total = [], 0
-            for b in reversed(self._free):
-                if total + b.nbytes <= self._taken:
-                    kept.append(b)
-                    total += b.nbytes
-            self._free = kept[::-1]
+            for e in sorted(self._free, key=lambda e: -e[1]):
+                if total + e[0] <= self._taken:
+                    kept.append(e)
+                    total += e[0]
+            self._free = sorted(kept)
             self._taken = 0
 
     @property
     def kept_bytes(self) -> int:
-        return sum(b.nbytes for b in self._free)
+        return sum(e[0] for e in self._free)
