@@ -71,10 +71,18 @@ def test_export_refuses_numbers_outside_spynnaker_ranges(tmp_path, kw, message):
 
 
 def test_export_refuses_a_parameter_outside_s1615(tmp_path):
+    net = Network((LIF("p", 4, du=1.0, dv=1e-6, vth=1.0),), (SpikeInput("in", 2),),
+                  (Projection("w", "in", "p", "all_to_all", 0.1),))
+    with pytest.raises(RankorderError, match=r"population 'p' tau_m = 999999 is outside sPyNNaker's s16\.15"):
+        spinnaker.export(net, tmp_path, map_board=False)
+
+
+def test_a_threshold_beyond_s1615_is_exported_on_a_voltage_scale():
+    """vth = 1e6 (model units = mV at s = 1) fits once cm and every voltage are scaled: s = 16, v_thresh 62500."""
     net = Network((LIF("p", 4, du=1.0, dv=1.0, vth=1e6),), (SpikeInput("in", 2),),
                   (Projection("w", "in", "p", "all_to_all", 0.1),))
-    with pytest.raises(RankorderError, match=r"population 'p' v_thresh = 1e\+06 is outside sPyNNaker's s16\.15"):
-        spinnaker.export(net, tmp_path, map_board=False)
+    p = spinnaker.network_data(net)["populations"][0]
+    assert p["v_scale"] == 16.0 and p["params"]["cm"] == 16.0 and p["params"]["v_thresh"] == 1e6 / 16
 
 
 def test_cli_refuses_a_huge_weight_in_one_line(tmp_path):

@@ -32,7 +32,7 @@ from typing import Callable
 
 import numpy as np
 
-CM = 1.0            # nF; any value works, weights and currents scale with it
+CM = 1.0            # nF at v_scale 1; any value works, weights and currents scale with it
 #: time constants (in steps) standing in for d = 1 (fast) and d = 0 (slow), synapse and membrane (they must
 #: differ: iaf_psc_exp needs tau_m != tau_syn). "simulator": memory exp(-16) ~ 1e-7 and decay ~ 1e-8 per
 #: step (NEST, Brian2: double precision). "spinnaker": sPyNNaker holds parameters in 16.15 fixed point
@@ -62,6 +62,7 @@ class Scale:
     w_scale: float = 1.0   # nA per model weight unit (1 / P21 of the post population)
     i_scale: float = 1.0   # nA per model bias unit (1 / P20)
     w_max: float = 1.0     # the STDP rule's w_max (PyNN scales its steps by it)
+    v_scale: float = 1.0   # s: the model's voltage unit is s mV (cm = CM s, voltages / s); see V_SCALE
 
 
 def _tau(which: str):
@@ -87,12 +88,15 @@ TABLE = (
     Entry("du", "tau_syn_E", *_tau("syn"), "-dt / ln(1 - du); du = 1 -> fast, du = 0 -> slow (PROFILES); "
           "tau_syn_I the same"),
     Entry("dv", "tau_m", *_tau("mem"), "-dt / ln(1 - dv); dv = 1 -> fast, dv = 0 -> slow (PROFILES)"),
-    Entry("vth", "v_thresh", lambda v, sc: float(v), lambda v, sc: float(v), "vth (mV), v_rest = v_reset = 0"),
-    Entry("bias", "i_offset", lambda b, sc: b * sc.i_scale, lambda i, sc: i / sc.i_scale, "bias / P20 (nA)"),
+    Entry("vth", "v_thresh", lambda v, sc: v / sc.v_scale, lambda v, sc: v * sc.v_scale,
+          "vth / s (mV); v_rest = v_reset = initial v = 0"),
+    Entry("v_scale", "cm", lambda s, sc: CM * s, lambda c, sc: c / CM,
+          "CM s (nF): s = 1, except where the spinnaker export needs it (V_SCALE)"),
+    Entry("bias", "i_offset", lambda b, sc: b * sc.i_scale, lambda i, sc: i / sc.i_scale, "bias / P20 at s = 1 (nA)"),
     Entry("refractory", "tau_refrac", lambda r, sc: r * sc.dt_ms, lambda t, sc: int(round(t / sc.dt_ms)),
           "refractory * dt"),
     Entry("weight", "weight", lambda w, sc: w * sc.w_scale, lambda w, sc: w / sc.w_scale,
-          "w / P21 of the post population (nA); sign -> receptor_type"),
+          "w / P21 of the post population at s = 1 (nA); sign -> receptor_type"),
     Entry("delay", "delay", lambda d, sc: d * sc.dt_ms, lambda t, sc: int(round(t / sc.dt_ms)), "delay * dt"),
     Entry("A_plus", "A_plus", lambda a, sc: a / sc.w_max, lambda a, sc: a * sc.w_max,
           "A / w_max (PyNN scales the step by w_max)"),
@@ -104,6 +108,15 @@ TABLE = (
 )
 ROW = {e.model: e for e in TABLE}
 LIF_FIELDS = ("du", "dv", "vth", "bias", "refractory")
+
+#: The voltage scale s (row ``v_scale``): cm = CM s and every voltage (v_thresh, v_rest, v_reset, initial v)
+#: divided by s, weights and currents (nA) unchanged. IF_curr_exp's V is linear in 1 / cm, so V(t) / v_thresh,
+#: and with it every spike, is the same for any s in exact arithmetic; for s a power of two also in binary
+#: floating point (NEST: every propagator term scales by exactly 1 / s). s = 1 except in the spinnaker export,
+#: which takes per population the least power of two that keeps sPyNNaker's alpha = I tau_m / cm within s16.15
+#: (rankorder.deploy.spinnaker.limits.voltage_scales). The cost is resolution: sPyNNaker holds V in steps of
+#: 2^-15 mV, that is 2^-15 s / v_thresh of the threshold.
+V_SCALE = ROW["v_scale"]
 STDP_FIELDS = ("A_plus", "A_minus", "tau_plus", "tau_minus", "w_min", "w_max")
 
 
@@ -138,21 +151,23 @@ class Cell:
     tau_syn: float
     w_scale: float                # nA per model weight unit
     i_scale: float                # nA per model bias unit (0 when swapped)
-    v_thresh: float               # scalar threshold (normal mode)
+    vth: float                    # the model's scalar threshold (normal mode; swapped: minus the bias)
     tau_refrac: float
+    v_scale: float = 1.0          # s (V_SCALE)
 
     def params(self, bias: np.ndarray) -> dict:
         """IF_curr_exp parameters for a run whose bias is ``bias`` (size,)."""
-        p = dict(cm=CM, tau_m=self.tau_m, tau_syn_E=self.tau_syn, tau_syn_I=self.tau_syn, v_rest=0.0, v_reset=0.0,
-                 tau_refrac=self.tau_refrac)
+        sc = Scale(1.0, v_scale=self.v_scale)
+        p = dict(cm=V_SCALE.to_pynn(self.v_scale, sc), tau_m=self.tau_m, tau_syn_E=self.tau_syn,
+                 tau_syn_I=self.tau_syn, v_rest=0.0, v_reset=0.0, tau_refrac=self.tau_refrac)
         if self.swapped:
-            p.update(v_thresh=self.v_thresh - np.asarray(bias, float), i_offset=0.0)
+            p.update(v_thresh=ROW["vth"].to_pynn(self.vth - np.asarray(bias, float), sc), i_offset=0.0)
         else:
-            p.update(v_thresh=self.v_thresh, i_offset=np.asarray(bias, float) * self.i_scale)
+            p.update(v_thresh=ROW["vth"].to_pynn(self.vth, sc), i_offset=np.asarray(bias, float) * self.i_scale)
         return p
 
 
-def cell(pop, dt_ms: float, profile: str = "simulator") -> Cell:
+def cell(pop, dt_ms: float, profile: str = "simulator", v_scale: float = 1.0) -> Cell:
     f = PROFILES[profile]
     sc = Scale(dt_ms, profile)
     swapped = pop.reset_interval > 0 and pop.dv >= 1.0
@@ -163,12 +178,13 @@ def cell(pop, dt_ms: float, profile: str = "simulator") -> Cell:
         tau_m = ROW["dv"].to_pynn(pop.dv, sc)
         tau_s = ROW["du"].to_pynn(pop.du, sc)
     return Cell(swapped, tau_m, tau_s, 1.0 / p21(tau_m, tau_s, dt_ms), 0.0 if swapped else 1.0 / p20(tau_m, dt_ms),
-                ROW["vth"].to_pynn(pop.vth, sc), ROW["refractory"].to_pynn(pop.refractory, sc))
+                float(pop.vth), ROW["refractory"].to_pynn(pop.refractory, sc), float(v_scale))
 
 
 def model_params(params: dict, dt_ms: float, profile: str = "simulator") -> dict:
     """The table backwards: IF_curr_exp parameters (not swapped) -> the LIF's du, dv, vth, bias, refractory."""
-    sc = Scale(dt_ms, profile, i_scale=1.0 / p20(params["tau_m"], dt_ms))
+    s = V_SCALE.from_pynn(params["cm"], Scale(dt_ms))
+    sc = Scale(dt_ms, profile, i_scale=1.0 / p20(params["tau_m"], dt_ms), v_scale=s)
     return {name: ROW[name].from_pynn(params[ROW[name].pynn], sc) for name in LIF_FIELDS}
 
 

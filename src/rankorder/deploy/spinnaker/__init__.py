@@ -69,14 +69,27 @@ def pulse_tail(pop, cell: tr.Cell, dt: float) -> float:
     return float(np.exp(-dt / cell.tau_syn))
 
 
-def network_data(net: Network) -> dict:
-    """The network as IF_curr_exp populations and from-list projections (frozen weights)."""
+def network_data(net: Network, scale_voltages: bool = True) -> dict:
+    """The network as IF_curr_exp populations and from-list projections (frozen weights).
+
+    ``scale_voltages``: each population on the least power-of-two voltage scale that keeps sPyNNaker's
+    alpha = I tau_m / cm within s16.15 (limits.voltage_scales, translation.V_SCALE); False: every scale 1.
+    """
     dt = net.dt * 1e3
-    cells = {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations}
+    data = _data(net, {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations})
+    if scale_voltages:
+        scales = limits.voltage_scales(data)
+        if any(s != 1.0 for s in scales.values()):
+            data = _data(net, {p.name: tr.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
+    return data
+
+
+def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
+    dt = net.dt * 1e3
     pops = []
     for p in net.populations:
         params = cells[p.name].params(p.bias)
-        pops.append({"name": p.name, "size": p.size,
+        pops.append({"name": p.name, "size": p.size, "v_scale": cells[p.name].v_scale,
                      "params": {k: (np.asarray(v).tolist() if np.ndim(v) else float(v)) for k, v in params.items()}})
     projs = []
     for pr in net.projections:
@@ -159,7 +172,7 @@ def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict
     io.write_json(out / "data" / "network.json", data)
     io.write_json(out / "data" / "stimulus.json", example_stimulus(net, examples))
     io.write_text(out / SCRIPT, (Path(__file__).parent / "script.py").read_text(encoding="utf-8"))
-    return resolution
+    return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": limits.alpha_bounds(data)}
 
 
 def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
@@ -200,11 +213,10 @@ def export(network: Network, out: str | Path, source=None, map_board: bool = Tru
     out = Path(out)
     estimate = limits.spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
     limits.check_spinnaker1(network)
-    resolution = write_bundle(network, out, examples)
+    checked = write_bundle(network, out, examples)
     io.write_json(out / "spinnaker2.json", estimate)
     summary = {"network": network.name, "source": str(source) if source is not None else None,
-               "script": SCRIPT, "spinnaker2": estimate["total"], "ranges": limits.SPYNNAKER_RANGES,
-               "weight_resolution_nA_at_most": resolution,
+               "script": SCRIPT, "spinnaker2": estimate["total"], "ranges": limits.SPYNNAKER_RANGES, **checked,
                "resets": "sPyNNaker set_state(v=0) between runs (pyNN.nest: initialize(v=0))"}
     if map_board:
         rep = map_on_virtual_board(out)

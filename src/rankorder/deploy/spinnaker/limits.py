@@ -75,8 +75,122 @@ def check_spynnaker_ranges(data: dict) -> dict[str, float]:
                                  f"sPyNNaker's 1..{r['max_delay_steps']} whole steps")
         key = f"{pr['post']}/{pr['receptor']}"
         summed[key] = summed.get(key, 0.0) + float(np.abs(w).max())
+    check_alpha(data)
     # the shift is chosen from the largest summed weight (a bound: sPyNNaker's statistics are at most this)
     return {k: 2.0 ** (math.ceil(math.log2(s)) + 1 - r["weight_bits"]) if s > 0 else 0.0 for k, s in summed.items()}
+
+
+#: sPyNNaker 7.4.1's IF_curr_exp step, read in its source (not measured: that needs a board), all in s16.15:
+#:   exp_synapse_utils.h   after each step  I_r = I_r * decay_r, then arrivals add (weights summed) * init_r,
+#:                         decay_r = exp(-dt / tau_syn_r), init_r = (tau_syn_r / dt)(1 - decay_r), r = exc, inh;
+#:   neuron_model_lif_impl.h (neuron_model_state_update, lif_neuron_closed_form)
+#:                         I = I_exc - I_inh + i_offset;  alpha = I * R_m + v_rest, R_m = tau_m / cm;
+#:                         V = alpha - exp(-dt / tau_m) * (alpha - V).
+#: The bound (a bound, not a measured value): a synapse delivers its weight at most once per step (its source
+#: spikes at most once per step, its delay is fixed), so what reaches neuron j on receptor r in one step is at
+#: most S_j = sum of |w| over j's incoming synapses on r, and I_r <= S_j init_r (1 + decay_r + decay_r^2 ...)
+#: = S_j tau_syn_r / dt, plus rounding (at most 2^-14 nA per step, decaying alike: 2^-14 / (1 - decay_r)).
+#: So I lies in [i_offset - I_inh, i_offset + I_exc]; V before a step lies in [min(alpha_lo, v_reset, 0),
+#: max(v_thresh, v_reset, 0)] (0: the script's initial and reset voltage), since a step moves V towards alpha and
+#: a V above v_thresh is reset. Every one of I_r, I, alpha and alpha - V must be below 2^16 in magnitude.
+ROUNDING_NA = 2.0 ** -14
+
+
+def _column(v, n: int) -> np.ndarray:
+    return np.broadcast_to(np.asarray(v, float), (n,))
+
+
+def alpha_bounds(data: dict) -> list[dict]:
+    """Per population and receptor, the bound on the current and on sPyNNaker's alpha (see above).
+
+    Each row: the current's bound (``current_nA``, signed: the receptor's extreme of I), the summed |w| and
+    tau_syn / dt it comes from, ``tau_m_over_cm`` (R_m), ``alpha_mV`` and ``alpha_minus_v_mV`` at the worst
+    neuron, and the voltage scale's cost, ``v_step_of_threshold`` (2^-15 mV / the smallest |v_thresh|).
+    """
+    dt = data["dt_ms"]
+    sizes = {p["name"]: p["size"] for p in data["populations"]}
+    summed: dict[tuple[str, str], np.ndarray] = {}
+    for pr in data["projections"]:
+        if pr["connections"] and pr["post"] in sizes:
+            c = np.asarray(pr["connections"], float)
+            s = np.bincount(c[:, 1].astype(np.int64), weights=np.abs(c[:, 2]), minlength=sizes[pr["post"]])
+            key = (pr["post"], pr["receptor"])
+            summed[key] = summed.get(key, 0.0) + s
+    rows = []
+    for p in data["populations"]:
+        n, q = p["size"], p["params"]
+        col = {k: _column(q[k], n) for k in ("cm", "tau_m", "i_offset", "v_rest", "v_reset", "v_thresh")}
+        r_m = col["tau_m"] / col["cm"]
+        cur = {}
+        for receptor, tau_key in (("excitatory", "tau_syn_E"), ("inhibitory", "tau_syn_I")):
+            tau_syn = _column(q[tau_key], n)
+            decay = np.exp(-dt / tau_syn)
+            s = np.asarray(summed.get((p["name"], receptor), np.zeros(n)))
+            cur[receptor] = (s, tau_syn / dt, s * tau_syn / dt + ROUNDING_NA / (1.0 - decay))
+        hi = col["i_offset"] + cur["excitatory"][2]
+        lo = col["i_offset"] - cur["inhibitory"][2]
+        a_hi, a_lo = hi * r_m + col["v_rest"], lo * r_m + col["v_rest"]
+        v_lo = np.minimum(np.minimum(a_lo, col["v_reset"]), 0.0)
+        v_hi = np.maximum(np.maximum(col["v_thresh"], col["v_reset"]), 0.0)
+        thresholds = np.abs(col["v_thresh"][col["v_thresh"] != 0])
+        step = 2.0 ** -15 / thresholds.min() if thresholds.size else None
+        for receptor, current, alpha, diff in (("excitatory", hi, a_hi, a_hi - v_lo),
+                                               ("inhibitory", lo, a_lo, a_lo - v_hi)):
+            s, f, synaptic = cur[receptor]
+            k = int(np.argmax(np.maximum(np.abs(alpha), np.abs(diff))))
+            rows.append({"population": p["name"], "receptor": receptor, "neuron": k,
+                         "summed_w_nA": float(s[k]), "tau_syn_over_dt": float(f[k]),
+                         "i_offset_nA": float(col["i_offset"][k]), "synaptic_nA": float(synaptic.max()),
+                         "current_nA": float(current[k]), "current_max_abs_nA": float(np.abs(current).max()),
+                         "tau_m_over_cm": float(r_m[k]), "alpha_mV": float(alpha[k]),
+                         "alpha_minus_v_mV": float(diff[k]), "v_step_of_threshold": step})
+    return rows
+
+
+def _voltage_need(row: dict) -> float:
+    return max(abs(row["alpha_mV"]), abs(row["alpha_minus_v_mV"]))
+
+
+def check_alpha(data: dict) -> list[dict]:
+    """Refuse, by population, receptor and value, a current or alpha = I tau_m / cm outside s16.15."""
+    top = SPYNNAKER_RANGES["max_abs_parameter"]
+    rows = alpha_bounds(data)
+    for b in rows:
+        where = f"spinnaker export: population {b['population']!r} {b['receptor']} current"
+        if max(b["synaptic_nA"], b["current_max_abs_nA"]) >= top:
+            raise RankorderError(f"{where} can reach {max(b['synaptic_nA'], b['current_max_abs_nA']):g} nA "
+                                 f"(summed |w| {b['summed_w_nA']:g} nA x tau_syn/dt {b['tau_syn_over_dt']:g}, "
+                                 f"i_offset {b['i_offset_nA']:g} nA), outside sPyNNaker's s16.15 range "
+                                 f"(|x| < {top:g}); no voltage scale can fix this")
+        if _voltage_need(b) >= top:
+            raise RankorderError(f"{where} {b['current_nA']:g} nA (summed |w| {b['summed_w_nA']:g} nA x tau_syn/dt "
+                                 f"{b['tau_syn_over_dt']:g} + i_offset {b['i_offset_nA']:g} nA) x tau_m/cm "
+                                 f"{b['tau_m_over_cm']:g} gives alpha = {b['alpha_mV']:g} mV (alpha - V up to "
+                                 f"{b['alpha_minus_v_mV']:g} mV), outside sPyNNaker's s16.15 range (|x| < {top:g}; "
+                                 f"lif_neuron_closed_form's alpha = I R_m + V_rest)")
+    return rows
+
+
+def voltage_scales(data: dict) -> dict[str, float]:
+    """Per population, the least power of two s for which the alpha bound of ``data`` (translated at s = 1) / s
+    fits s16.15 (every voltage of the bound scales by 1 / s: translation.V_SCALE). 1 where it fits already, and
+    where no s can make it fit (a current itself outside s16.15, or cm s beyond it): check_alpha then refuses
+    the population with its unscaled numbers."""
+    top = SPYNNAKER_RANGES["max_abs_parameter"]
+    need: dict[str, float] = {}
+    current: dict[str, float] = {}
+    for b in alpha_bounds(data):
+        name = b["population"]
+        need[name] = max(need.get(name, 0.0), _voltage_need(b))
+        current[name] = max(current.get(name, 0.0), b["synaptic_nA"], b["current_max_abs_nA"])
+    out = {}
+    for p in data["populations"]:
+        name, w = p["name"], need[p["name"]]
+        s = 1.0 if w < top else 2.0 ** (math.floor(math.log2(w / top)) + 1)
+        if current[name] >= top or s * float(np.max(np.abs(p["params"]["cm"]))) >= top:
+            s = 1.0
+        out[name] = s
+    return out
 SPINNAKER2 = {
     "pes_per_chip": 152, "sram_per_pe_bytes": 128 * 1024,
     "source": "Mayr, Hoeppner, Furber 2019, arXiv:1911.02385",

@@ -49,6 +49,36 @@ def check(net):
                      f"steps of {net['dt_ms']} ms")
 
 
+def check_alpha(net):
+    """sPyNNaker's IF_curr_exp forms alpha = I tau_m / cm + v_rest in s16.15 (lif_neuron_closed_form): refuse a
+    neuron whose largest current can overflow it. Per receptor, the current is at most the summed |w| of the
+    neuron's incoming synapses times tau_syn / dt (each synapse delivers once per step at most; sPyNNaker's
+    exponential synapse adds w (tau_syn / dt)(1 - decay) and decays by decay each step), plus i_offset; V before
+    a step lies between min(alpha, v_reset, 0) and max(v_thresh, v_reset, 0). The bound rankorder's export checks."""
+    top, dt = net["limits"]["max_abs_parameter"], net["dt_ms"]
+    summed = {}
+    for pr in net["projections"]:
+        for pre, post, w, d in pr["connections"]:
+            key = (pr["post"], pr["receptor"], int(post))
+            summed[key] = summed.get(key, 0.0) + abs(w)
+    for p in net["populations"]:
+        q = p["params"]
+        for j in range(p["size"]):
+            at = {k: (v[j] if isinstance(v, list) else v) for k, v in q.items()}
+            cur = {}
+            for r, tau in (("excitatory", at["tau_syn_E"]), ("inhibitory", at["tau_syn_I"])):
+                cur[r] = summed.get((p["name"], r, j), 0.0) * tau / dt + 2.0 ** -14 / (1.0 - math.exp(-dt / tau))
+            r_m = at["tau_m"] / at["cm"]
+            hi, lo = at["i_offset"] + cur["excitatory"], at["i_offset"] - cur["inhibitory"]
+            a_hi, a_lo = hi * r_m + at["v_rest"], lo * r_m + at["v_rest"]
+            v_lo, v_hi = min(a_lo, at["v_reset"], 0.0), max(at["v_thresh"], at["v_reset"], 0.0)
+            for r, c, a, dv in (("excitatory", hi, a_hi, a_hi - v_lo), ("inhibitory", lo, a_lo, a_lo - v_hi)):
+                if max(cur[r], abs(c), abs(a), abs(dv)) >= top:
+                    fail(f"population {p['name']!r} neuron {j} {r}: current up to {c:g} nA x tau_m/cm {r_m:g} "
+                         f"gives alpha = {a:g} mV (alpha - V up to {dv:g} mV), outside s16.15's range "
+                         f"(|x| < {top})")
+
+
 def build(sim, net, trial):
     pops = {}
     for p in net["populations"]:
@@ -153,6 +183,7 @@ def main():
     except (OSError, ValueError) as e:
         fail(f"cannot read the bundle's data/: {e}")
     check(net)
+    check_alpha(net)
     if args.trial is not None and not 0 <= args.trial < len(stim["trials"]):
         fail(f"--trial must be in 0..{len(stim['trials']) - 1}, got {args.trial}")
     if args.simulator == "nest":
