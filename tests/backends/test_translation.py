@@ -16,11 +16,13 @@ DECAY = st.one_of(st.sampled_from([0.0, 1.0]), st.floats(1e-3, 0.999))
 
 @settings(max_examples=60, deadline=None)
 @given(du=DECAY, dv=DECAY, vth=st.floats(0.1, 5.0), bias=st.floats(-1.0, 1.0), refractory=st.integers(0, 5),
-       dt_ms=st.sampled_from([1.0, 0.1]), profile=st.sampled_from(sorted(tr.PROFILES)))
-def test_lif_round_trip(du, dv, vth, bias, refractory, dt_ms, profile):
+       dt_ms=st.sampled_from([1.0, 0.1]), profile=st.sampled_from(sorted(tr.PROFILES)),
+       v_scale=st.sampled_from([1.0, 2.0, 8.0, 1024.0]))
+def test_lif_round_trip(du, dv, vth, bias, refractory, dt_ms, profile, v_scale):
     pop = LIF("p", 3, du=du, dv=dv, vth=vth, bias=bias, refractory=refractory)
-    c = tr.cell(pop, dt_ms, profile)
+    c = tr.cell(pop, dt_ms, profile, v_scale)
     params = c.params(np.full(3, bias))
+    assert params["cm"] == tr.CM * v_scale and params["v_thresh"] == vth / v_scale  # the voltage scale's row
     back = tr.model_params({k: (v[0] if np.ndim(v) else v) for k, v in params.items()}, dt_ms, profile)
     assert back["du"] == pytest.approx(du, rel=1e-9, abs=1e-12)
     assert back["dv"] == pytest.approx(dv, rel=1e-9, abs=1e-12)
