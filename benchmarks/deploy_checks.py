@@ -30,6 +30,7 @@ from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.backends.pynn import translation as tr  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.deploy import spinnaker  # noqa: E402
+from rankorder.deploy.spinnaker import limits  # noqa: E402
 from rankorder.experiments.network import trained_example  # noqa: E402
 from rankorder.experiments.objects import NOISE_SIGMA, TRAVERSAL_OBJECTS, example_traversals  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
@@ -51,7 +52,8 @@ def without_pulse_tails(data: dict) -> None:
 
 
 def slower_integrators(data: dict) -> None:
-    """tau_m of the populations on the profile's slow stand-in -> SLOW_MEM_ALT dt, weights rescaled by 1 / P21."""
+    """tau_m of the populations on the profile's slow stand-in -> SLOW_MEM_ALT dt, weights rescaled by 1 / P21,
+    and their voltage scale raised as far as the longer tau_m's alpha bound needs (the script refuses it else)."""
     dt = data["dt_ms"]
     slow, alt = data["profile"]["slow_mem"] * dt, SLOW_MEM_ALT * dt
     scale = {}
@@ -63,6 +65,12 @@ def slower_integrators(data: dict) -> None:
     for pr in data["projections"]:
         if pr["post"] in scale:
             pr["connections"] = [[a, b, w * scale[pr["post"]], d] for a, b, w, d in pr["connections"]]
+    more = limits.voltage_scales(data)  # on top of the exported scales: every voltage of the bound is linear in 1/s
+    for p in data["populations"]:
+        k, q = more[p["name"]], p["params"]
+        if k > 1:
+            p["v_scale"] *= k
+            q.update(cm=q["cm"] * k, v_thresh=(np.asarray(q["v_thresh"]) / k).tolist())
 
 
 def spinnaker_on_nest(net) -> dict:
@@ -75,9 +83,9 @@ def spinnaker_on_nest(net) -> dict:
         with tempfile.TemporaryDirectory() as d:
             b = Path(d)
             spinnaker.export(net, b, map_board=False, examples=example_traversals(2, sigma=sigma))
+            f = b / "data" / "network.json"
+            data = json.loads(f.read_text())
             if edit is not None:
-                f = b / "data" / "network.json"
-                data = json.loads(f.read_text())
                 edit(data)
                 f.write_text(json.dumps(data))
             t = time.perf_counter()
@@ -94,8 +102,21 @@ def spinnaker_on_nest(net) -> dict:
                                      enumerate(zip(r["decisions"], r["reference_decisions"])) if x != y],
                 "noise_sigma": sigma, "trials": len(r["decisions"]), "agreement": r["agreement"],
                 "reference_accuracy": float(np.mean(np.array(r["reference_decisions"]) == np.array(labels, int))),
-                "wall_s": round(wall, 2),
+                "wall_s": round(wall, 2), "voltage_scales": voltage_scales(data),
                 "decisions": r["decisions"], "reference_decisions": r["reference_decisions"]}
+    return out
+
+
+def voltage_scales(data: dict) -> dict:
+    """The populations on a voltage scale s > 1: s, the alpha bound at s (mV) and V's s16.15 step / v_thresh."""
+    out = {}
+    for b in limits.alpha_bounds(data):
+        s = next(p["v_scale"] for p in data["populations"] if p["name"] == b["population"])
+        if s > 1:
+            row = out.setdefault(b["population"], {"v_scale": s, "alpha_bound_mV": 0.0,
+                                                   "v_step_of_threshold": b["v_step_of_threshold"]})
+            row["alpha_bound_mV"] = round(max(row["alpha_bound_mV"], abs(b["alpha_mV"]), abs(b["alpha_minus_v_mV"])),
+                                          1)
     return out
 
 

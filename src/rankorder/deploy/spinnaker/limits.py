@@ -105,7 +105,8 @@ def alpha_bounds(data: dict) -> list[dict]:
 
     Each row: the current's bound (``current_nA``, signed: the receptor's extreme of I), the summed |w| and
     tau_syn / dt it comes from, ``tau_m_over_cm`` (R_m), ``alpha_mV`` and ``alpha_minus_v_mV`` at the worst
-    neuron, and the voltage scale's cost, ``v_step_of_threshold`` (2^-15 mV / the smallest |v_thresh|).
+    neuron, and the population's voltage scale s with its cost, ``v_step_of_threshold`` (2^-15 mV / the
+    smallest |v_thresh|, V's s16.15 step relative to the threshold).
     """
     dt = data["dt_ms"]
     sizes = {p["name"]: p["size"] for p in data["populations"]}
@@ -143,7 +144,8 @@ def alpha_bounds(data: dict) -> list[dict]:
                          "i_offset_nA": float(col["i_offset"][k]), "synaptic_nA": float(synaptic.max()),
                          "current_nA": float(current[k]), "current_max_abs_nA": float(np.abs(current).max()),
                          "tau_m_over_cm": float(r_m[k]), "alpha_mV": float(alpha[k]),
-                         "alpha_minus_v_mV": float(diff[k]), "v_step_of_threshold": step})
+                         "alpha_minus_v_mV": float(diff[k]), "v_scale": float(p.get("v_scale", 1.0)),
+                         "v_step_of_threshold": step})
     return rows
 
 

@@ -82,6 +82,18 @@ def markdown(summary: dict, estimate: dict) -> str:
                                                           vb["routing_entries_per_chip"].items()), ""]
         if vb["split_over_cores"]:
             lines += [f"Split over several cores (256 neurons per core): {', '.join(vb['split_over_cores'])}.", ""]
+    worst: dict[str, dict] = {}
+    for b in summary.get("alpha_bounds", []):
+        w = worst.setdefault(b["population"], {**b, "need": 0.0})
+        w["need"] = max(w["need"], abs(b["alpha_mV"]), abs(b["alpha_minus_v_mV"]))
+    if worst:
+        lines += ["## Numbers: sPyNNaker's alpha = I tau_m / cm (s16.15, |x| < 65536)", "",
+                  "Bound per population (docs/deploy.md); a voltage scale s > 1 means cm x s, voltages / s.", "",
+                  "| population | voltage scale s | alpha bound (mV) | V step / v_thresh |", "|---|---|---|---|"]
+        for name, w in worst.items():
+            step = f"{w['v_step_of_threshold']:.2g}" if w["v_step_of_threshold"] else "-"
+            lines.append(f"| {name} | {w['v_scale']:g} | {w['need']:.1f} | {step} |")
+        lines.append("")
     lines += ["## SpiNNaker 2: per-PE estimate", "",
               f"{estimate['total']['pes']} PEs ({estimate['total']['chips']} chip(s) of "
               f"{estimate['hardware']['pes_per_chip']} PEs, {estimate['hardware']['sram_per_pe_bytes'] // 1024} kB "
