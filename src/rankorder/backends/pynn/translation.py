@@ -108,6 +108,7 @@ TABLE = (
 )
 ROW = {e.model: e for e in TABLE}
 LIF_FIELDS = ("du", "dv", "vth", "bias", "refractory")
+STDP_FIELDS = ("A_plus", "A_minus", "tau_plus", "tau_minus", "w_min", "w_max")
 
 #: The voltage scale s (row ``v_scale``): cm = CM s and every voltage (v_thresh, v_rest, v_reset, initial v)
 #: divided by s, weights and currents (nA) unchanged. IF_curr_exp's V is linear in 1 / cm, so V(t) / v_thresh,
@@ -117,7 +118,6 @@ LIF_FIELDS = ("du", "dv", "vth", "bias", "refractory")
 #: (rankorder.deploy.spinnaker.limits.voltage_scales). The cost is resolution: sPyNNaker holds V in steps of
 #: 2^-15 mV, that is 2^-15 s / v_thresh of the threshold.
 V_SCALE = ROW["v_scale"]
-STDP_FIELDS = ("A_plus", "A_minus", "tau_plus", "tau_minus", "w_min", "w_max")
 
 
 def tau(d: float, dt_ms: float, fast: float, slow: float) -> float:
@@ -151,7 +151,7 @@ class Cell:
     tau_syn: float
     w_scale: float                # nA per model weight unit
     i_scale: float                # nA per model bias unit (0 when swapped)
-    vth: float                    # the model's scalar threshold (normal mode; swapped: minus the bias)
+    vth: float                    # the model's vth (swapped: v_thresh is vth - bias, per neuron)
     tau_refrac: float
     v_scale: float = 1.0          # s (V_SCALE)
 

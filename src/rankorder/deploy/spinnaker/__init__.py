@@ -166,7 +166,8 @@ def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
 
 
 def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict:
-    """Write the script and data/; refuses (by name and value) anything outside sPyNNaker's ranges."""
+    """Write the script and data/; refuses (by name and value) anything outside sPyNNaker's ranges. Returns the
+    weight resolution per post population and receptor and the current / alpha bounds (limits.alpha_bounds)."""
     data = network_data(net)
     resolution = limits.check_spynnaker_ranges(data)
     io.write_json(out / "data" / "network.json", data)

@@ -139,10 +139,14 @@ def alpha_bounds(data: dict) -> list[dict]:
                                                ("inhibitory", lo, a_lo, a_lo - v_hi)):
             s, f, synaptic = cur[receptor]
             k = int(np.argmax(np.maximum(np.abs(alpha), np.abs(diff))))
+            kc = int(np.argmax(np.maximum(synaptic, np.abs(current))))  # the neuron of the largest current
             rows.append({"population": p["name"], "receptor": receptor, "neuron": k,
                          "summed_w_nA": float(s[k]), "tau_syn_over_dt": float(f[k]),
                          "i_offset_nA": float(col["i_offset"][k]), "synaptic_nA": float(synaptic.max()),
                          "current_nA": float(current[k]), "current_max_abs_nA": float(np.abs(current).max()),
+                         "largest_current": {"neuron": kc, "nA": float(max(synaptic[kc], abs(current[kc]))),
+                                             "summed_w_nA": float(s[kc]), "tau_syn_over_dt": float(f[kc]),
+                                             "i_offset_nA": float(col["i_offset"][kc])},
                          "tau_m_over_cm": float(r_m[k]), "alpha_mV": float(alpha[k]),
                          "alpha_minus_v_mV": float(diff[k]), "v_scale": float(p.get("v_scale", 1.0)),
                          "v_step_of_threshold": step})
@@ -159,11 +163,11 @@ def check_alpha(data: dict) -> list[dict]:
     rows = alpha_bounds(data)
     for b in rows:
         where = f"spinnaker export: population {b['population']!r} {b['receptor']} current"
-        if max(b["synaptic_nA"], b["current_max_abs_nA"]) >= top:
-            raise RankorderError(f"{where} can reach {max(b['synaptic_nA'], b['current_max_abs_nA']):g} nA "
-                                 f"(summed |w| {b['summed_w_nA']:g} nA x tau_syn/dt {b['tau_syn_over_dt']:g}, "
-                                 f"i_offset {b['i_offset_nA']:g} nA), outside sPyNNaker's s16.15 range "
-                                 f"(|x| < {top:g}); no voltage scale can fix this")
+        c = b["largest_current"]
+        if c["nA"] >= top:
+            raise RankorderError(f"{where} can reach {c['nA']:g} nA (summed |w| {c['summed_w_nA']:g} nA x "
+                                 f"tau_syn/dt {c['tau_syn_over_dt']:g}, i_offset {c['i_offset_nA']:g} nA), outside "
+                                 f"sPyNNaker's s16.15 range (|x| < {top:g}); no voltage scale can fix this")
         if _voltage_need(b) >= top:
             raise RankorderError(f"{where} {b['current_nA']:g} nA (summed |w| {b['summed_w_nA']:g} nA x tau_syn/dt "
                                  f"{b['tau_syn_over_dt']:g} + i_offset {b['i_offset_nA']:g} nA) x tau_m/cm "
@@ -184,7 +188,7 @@ def voltage_scales(data: dict) -> dict[str, float]:
     for b in alpha_bounds(data):
         name = b["population"]
         need[name] = max(need.get(name, 0.0), _voltage_need(b))
-        current[name] = max(current.get(name, 0.0), b["synaptic_nA"], b["current_max_abs_nA"])
+        current[name] = max(current.get(name, 0.0), b["largest_current"]["nA"])
     out = {}
     for p in data["populations"]:
         name, w = p["name"], need[p["name"]]
