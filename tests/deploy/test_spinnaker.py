@@ -1,6 +1,9 @@
 """SpiNNaker bundle: translated data, the SpiNNaker 2 estimate and its limits, sPyNNaker's virtual-board mapping."""
 
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -55,6 +58,38 @@ def test_virtual_board_mapping(tmp_path):
     assert (tmp_path / "reports" / "run_1" / "placement_by_vertex_using_graph.rpt").exists()
 
 
+SHIFTS = """import json, sys
+sys.path.insert(0, sys.argv[1])
+import pyNN.spiNNaker as sim
+import run_spinnaker as r
+net = json.load(open(sys.argv[1] + "/data/network.json"))
+sim.setup(timestep=net["dt_ms"], min_delay=net["dt_ms"])
+pops = r.build(sim, net, json.load(open(sys.argv[1] + "/data/stimulus.json"))["trials"][0])
+sim.run(5)
+json.dump({p["name"]: [int(x) for x in pops[p["name"]]._vertex.get_ring_buffer_shifts()] for p in net["populations"]},
+          open(sys.argv[2], "w"))
+sim.end()
+"""
+
+
+def test_weight_resolution_is_spynnakers_own(tmp_path):
+    """The ring-buffer shifts sPyNNaker itself chooses when it maps the bundle (virtual board) give the weight
+    resolution the export reports, receptor by receptor."""
+    pytest.importorskip("spynnaker")
+    checked = spinnaker.write_bundle(traversal_network(3, 2, levels=4), tmp_path / "S", example_traversals(2))
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / ".spynnaker.cfg").write_text(spinnaker.CONFIG.replace("mode = Debug", "mode = Production"))
+    p = subprocess.run([sys.executable, "-c", SHIFTS, str(tmp_path / "S"), str(tmp_path / "shifts.json")],
+                       cwd=tmp_path, env={**os.environ, "HOME": str(home)}, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    shifts = json.loads((tmp_path / "shifts.json").read_text())
+    ours = {k: int(np.log2(res)) + 15 for k, res in checked["weight_resolution_nA_at_most"].items()}
+    theirs = {f"{name}/{receptor}": s[i] for name, s in shifts.items()
+              for i, receptor in enumerate(("excitatory", "inhibitory")) if f"{name}/{receptor}" in ours}
+    assert ours == theirs and len(ours) > 10
+
+
 def _net_with(weight=0.1, delay=1):
     return Network((LIF("p", 4, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 2),),
                    (Projection("w", "in", "p", "all_to_all", weight, delay=delay),))
@@ -86,9 +121,6 @@ def test_a_threshold_beyond_s1615_is_exported_on_a_voltage_scale():
 
 
 def test_cli_refuses_a_huge_weight_in_one_line(tmp_path):
-    import subprocess
-    import sys
-
     from rankorder.model import save
 
     save(_net_with(weight=1e5), tmp_path / "net.json")  # a valid network file; beyond sPyNNaker's 16 bits
@@ -100,9 +132,6 @@ def test_cli_refuses_a_huge_weight_in_one_line(tmp_path):
 
 
 def test_bundle_script_refuses_an_edited_weight(tmp_path):
-    import subprocess
-    import sys
-
     spinnaker.write_bundle(_net_with(), tmp_path)
     f = tmp_path / "data" / "network.json"
     data = json.loads(f.read_text())
@@ -116,9 +145,6 @@ def test_bundle_script_refuses_an_edited_weight(tmp_path):
 
 def test_one_step_pulses_end_on_time(tmp_path):
     """An integrator (du = 1, dv = 0) sums its weights as the reference does, not 1 / (1 - exp(-2)) times them."""
-    import subprocess
-    import sys
-
     pytest.importorskip("pyNN.nest")
     net = Network((LIF("p", 2, du=1.0, dv=0.0, vth=1.0),), (SpikeInput("in", 1, ((0.005, 0.009),)),),
                   (Projection("w", "in", "p", "all_to_all", np.array([[0.45, 0.55]])),))

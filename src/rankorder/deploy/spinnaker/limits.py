@@ -23,7 +23,9 @@ SPINNAKER1 = {"neurons_per_core": 256, "source": "sPyNNaker default max atoms pe
 #: sPyNNaker 7.4.1's number ranges, checked at export and again by the bundle's script (data/network.json).
 #: - parameters and state are s16.15 fixed point (``spinn_front_end_common`` DataType.S1615): |x| < 2^16;
 #: - a weight is a 16-bit integer times 2^(shift + 1 - 16), where the ring-buffer shift (sPyNNaker
-#:   PopulationVertex.get_ring_buffer_shifts) is ceil(log2(largest summed weight)); the shifted value must be
+#:   PopulationVertex.get_ring_buffer_shifts) is ceil(log2(W)), one more where W is a power of two, W being
+#:   (_Stats.get_max_weight, every projection's delays constant, no Poisson source) the sum over a receptor's
+#:   projections of their largest |w| times their most connections onto one post neuron; the shifted value must be
 #:   an s16.15 input, so a weight must be below 2^16 nA, and its resolution is 2^(shift + 1 - 16) nA;
 #: - delays are whole steps, 1 .. 144 (``pyNN.spiNNaker.get_max_delay``'s "most likely value is timestep *
 #:   144": a post core's delay slots times sPyNNaker's delay extension, DelayExtensionVertex.MAX_SLOTS = 8);
@@ -74,10 +76,15 @@ def check_spynnaker_ranges(data: dict) -> dict[str, float]:
             raise RankorderError(f"spinnaker export: projection {pr['name']!r} delay {d[k]:g} steps is outside "
                                  f"sPyNNaker's 1..{r['max_delay_steps']} whole steps")
         key = f"{pr['post']}/{pr['receptor']}"
-        summed[key] = summed.get(key, 0.0) + float(np.abs(w).max())
+        summed[key] = summed.get(key, 0.0) + float(np.abs(w).max()) * int(np.bincount(c[:, 1].astype(np.int64)).max())
     check_alpha(data)
-    # the shift is chosen from the largest summed weight (a bound: sPyNNaker's statistics are at most this)
-    return {k: 2.0 ** (math.ceil(math.log2(s)) + 1 - r["weight_bits"]) if s > 0 else 0.0 for k, s in summed.items()}
+    return {k: 2.0 ** (ring_buffer_shift(s) + 1 - r["weight_bits"]) if s > 0 else 0.0 for k, s in summed.items()}
+
+
+def ring_buffer_shift(w: float) -> int:
+    """sPyNNaker 7.4.1's shift for a receptor's max weight ``w`` (PopulationVertex.get_ring_buffer_shifts)."""
+    p = int(math.ceil(max(0.0, math.log2(w)))) if w > 0 else 0
+    return p + 1 if 2.0 ** p <= w else p
 
 
 #: sPyNNaker 7.4.1's IF_curr_exp step, read in its source (not measured: that needs a board), all in s16.15:
