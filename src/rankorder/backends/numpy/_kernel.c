@@ -258,9 +258,14 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
  * sorted by (trial, step, neuron) when each trial's cursor starts after the rows of the trials before it. */
 void ro_scatter(const i32 *rec, i64 n, i64 trials, i64 lo, i64 **dst, i64 *cursor)
 {
-    for (i64 r = 0; r < n; r++) {
+    for (i64 r = 0; r < n;) {
+        /* a run of records of one (source, trial) in one step: consecutive rows of its array */
         const i32 *o = rec + 4 * r;
-        i64 *d = dst[o[0]] + 3 * cursor[(i64)o[0] * trials + o[1]]++;
-        d[0] = lo + o[1]; d[1] = o[2]; d[2] = o[3];
+        i32 src = o[0], b = o[1], k = o[2];
+        i64 *c = cursor + (i64)src * trials + b, *d = dst[src] + 3 * *c, t = lo + b, m = 0;
+        for (; r < n && o[0] == src && o[1] == b && o[2] == k; r++, o += 4, m++, d += 3) {
+            d[0] = t; d[1] = k; d[2] = o[3];
+        }
+        *c += m;
     }
 }
