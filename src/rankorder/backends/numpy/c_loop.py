@@ -73,7 +73,7 @@ class Static:
 
     def weight_ptrs(self, projs) -> np.ndarray:
         """The projections' weight pointers, made again only when a weight array is replaced (set_weights)."""
-        ws, ptrs = self._weights
+        ws = self._weights[0]
         if ws is None or any(a is not p.w for a, p in zip(ws, projs)):
             ws = [p.w for p in projs]
             self._weights = ws, kernel.ptrs(ws or [None])

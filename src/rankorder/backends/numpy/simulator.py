@@ -161,7 +161,7 @@ class CompiledNumpy(Compiled):
         self.threads = threads
         self._projs = [_Proj(p, network.dt) for p in network.projections]
         self._c_static = None  # the C loop's arguments that no run changes (c_loop.Static), built at the first run
-        self._c_work = Workspace()  # the C loop's state buffers and spike records, kept from run to run
+        self._c_work = Workspace()  # the C loop's state, records and lent spike arrays, kept from run to run
         self._c_pool = None  # (threads, the pool of threads that runs a batch's blocks), made at the first batch
         if engine == "c" and kernel.load() is None:
             raise RankorderError(f"backend 'numpy': engine 'c' is not available here: {kernel.error()}")

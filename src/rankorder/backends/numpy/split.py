@@ -4,8 +4,9 @@ Trials of one run are independent copies of the network sharing its weights
 (docs/semantics.md), and a run with several trials never learns, so each
 block of trials is a run of its own: the same step loop on the same weights,
 with its own state. The C loop runs ``BLOCKS_PER_THREAD`` blocks per thread,
-and at least ``MIN_BLOCKS``, called from a pool of threads (the kernel is
-reentrant and ctypes releases the GIL for the call); on one thread too,
+and at least ``MIN_BLOCKS``, on the calling thread and a kept pool of
+``threads - 1`` threads (the kernel is reentrant and ctypes releases the GIL
+for the call); on one thread too,
 since a block's state stays in the CPU's caches from step to step where all
 trials' would not (``one_block`` against ``threads_1`` in
 benchmarks/results/reference_batch.json). The
