@@ -17,6 +17,20 @@ def alignment(prev_times: np.ndarray, times: np.ndarray, weights: np.ndarray) ->
     return np.einsum("...ij,cij->...c", causal, weights)
 
 
+def normalised_weights(weights: np.ndarray) -> np.ndarray:
+    """Each object's weight matrix divided by its Frobenius norm (an all-zero matrix stays zero).
+
+    The paper sums learned ``W_c[i, j]`` without normalisation, so an object
+    trained on more or longer sequences scores higher on every packet pair;
+    on unit-norm matrices the alignment of a pair is the projection of its
+    causal pattern on the object's transition pattern, comparable across
+    objects (docs/algorithm.md, "Comparable evidence across objects").
+    """
+    w = np.asarray(weights, dtype=float)
+    norm = np.sqrt((w * w).sum(axis=(-2, -1), keepdims=True))
+    return np.divide(w, norm, out=np.zeros_like(w), where=norm > 0)
+
+
 def log_likelihood(scores: np.ndarray) -> np.ndarray:
     """``log`` of the scores, floored at zero and normalised over classes.
 

@@ -22,6 +22,7 @@ from pathlib import Path
 from rankorder import io
 from rankorder.algorithm import validation as check
 from rankorder.budget import bounded, check_task_params
+from rankorder.cluster import client as cluster_client
 from rankorder.errors import reading
 from rankorder.experiments import methods as M
 from rankorder.experiments import predictions as P
@@ -160,46 +161,6 @@ def compute(point: dict, seed: int, out: str, fail: bool = False) -> str:
     return str(path)
 
 
-#: seconds to wait for an existing ``--scheduler`` before giving up
-CONNECT_TIMEOUT = 5
-
-
-def _reachable(scheduler: str) -> None:
-    """Fail within seconds, not after Dask's retries, when a tcp:// scheduler's port does not answer."""
-    import socket
-    from urllib.parse import urlsplit
-
-    url = urlsplit(scheduler if "://" in scheduler else f"tcp://{scheduler}")
-    try:
-        host, port = url.hostname, url.port
-    except ValueError:
-        host = port = None
-    if url.scheme not in ("tcp", "tls") or not host or port is None:
-        raise check.RankorderError(f"--scheduler must be an address such as tcp://HOST:PORT, got {scheduler!r}")
-    try:
-        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()
-    except OSError as e:
-        raise check.RankorderError(f"--scheduler {scheduler!r}: no Dask scheduler answers there "
-                                   f"({e.strerror or type(e).__name__})") from None
-
-
-def _client(scheduler: str | None, workers: int):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        _reachable(scheduler)
-        import dask
-
-        try:
-            with dask.config.set({"distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT}s"}):
-                return Client(scheduler, timeout=CONNECT_TIMEOUT), None
-        except Exception as e:  # noqa: BLE001 - whatever answers there is not a usable Dask scheduler
-            raise check.RankorderError(f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler "
-                                       f"({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
-    cluster = LocalCluster(n_workers=1, threads_per_worker=workers, processes=False, dashboard_address=":0")
-    return Client(cluster), cluster
-
-
 def run(config: str | Path | dict, out: str | Path, scheduler: str | None = None, workers: int = 2,
         show_progress: bool = False, fail_on: set | None = None) -> dict:
     """Run the sweep; returns ``{"total", "cached", "computed", "summary"}``.
@@ -220,7 +181,7 @@ def run(config: str | Path | dict, out: str | Path, scheduler: str | None = None
     if todo:
         from distributed import as_completed
 
-        client, cluster = _client(scheduler, workers)
+        client, cluster = cluster_client(scheduler, workers)
         futures: list = []
         try:
             futures = [client.submit(compute, p, s, str(out.resolve()), (p["key"], s) in fail_on,

@@ -25,23 +25,27 @@ def main(argv: list[str] | None = None) -> int:
     p = _Parser(prog="rankorder monty")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     b = sub.add_parser("benchmark")
-    b.add_argument("--objects", default="mug,duck,bunny,torus,lego")
-    b.add_argument("--rotations", type=int, default=2)
-    b.add_argument("--eval-rotations", type=int, default=None)
-    b.add_argument("--arms", default="stock,rankorder")
-    b.add_argument("--seeds", type=int, default=1)
+    b.add_argument("--protocol", default="10distinctobj")
+    b.add_argument("--objects", default=None, help="comma-separated; default: the protocol's ten objects")
+    b.add_argument("--arms", default="stock,packet,packet-stdp,packet-stdp-lambda,latency,all")
+    b.add_argument("--seeds", type=int, default=3)
+    b.add_argument("--rotations", type=int, default=None, help="training rotations: the first N of Monty's 14")
+    b.add_argument("--eval-rotations", type=int, default=None, help="random evaluation rotations per seed")
     b.add_argument("--quick", action="store_true")
     b.add_argument("--exploration-steps", type=int, default=None)
     b.add_argument("--max-eval-steps", type=int, default=None)
+    b.add_argument("--noise-levels", default=None, help="location noise levels in m, Monty's 0.002 first")
+    b.add_argument("--scheduler", default=None, help="an existing Dask scheduler, tcp://HOST:PORT")
+    b.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
+    b.add_argument("--summarise-only", action="store_true", help="run nothing: summarise the tasks already done")
     b.add_argument("--json", action="store_true")
     b.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True)
     b.add_argument("--out", type=Path, default=Path("results/monty"))
-    b.add_argument("--only-seed", type=int, default=None, help="run only this seed's trainings and evaluations")
     m = sub.add_parser("meshes")
     m.add_argument("--objects", default="mug,duck,bunny,torus,lego")
     args = p.parse_args(argv)
     try:
-        objects = [o.strip() for o in args.objects.split(",") if o.strip()]
+        objects = [o.strip() for o in (args.objects or "").split(",") if o.strip()]
         if args.command == "meshes":
             from rankorder.monty import meshes
 
@@ -49,16 +53,24 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         from rankorder.monty import benchmark, summary
 
-        result = benchmark.run(objects, args.rotations, [a.strip() for a in args.arms.split(",") if a.strip()],
-                               args.seeds, args.out, quick=args.quick, eval_rotations=args.eval_rotations,
-                               exploration_steps=args.exploration_steps, max_eval_steps=args.max_eval_steps,
-                               progress=args.progress, only_seed=args.only_seed)
+        def floats(text):
+            try:
+                return [float(x) for x in text.split(",") if x.strip()]
+            except ValueError:
+                raise RankorderError(f"--noise-levels must be numbers separated by commas, got {text!r}") from None
+
+        spec = benchmark.spec(args.protocol, [a.strip() for a in args.arms.split(",") if a.strip()], args.seeds,
+                              quick=args.quick, objects=objects if args.objects else None, rotations=args.rotations,
+                              eval_rotations=args.eval_rotations, exploration_steps=args.exploration_steps,
+                              max_eval_steps=args.max_eval_steps,
+                              noise_levels=floats(args.noise_levels) if args.noise_levels else None)
+        if args.workers < 1:
+            raise RankorderError(f"--workers must be >= 1, got {args.workers}")
+        result = benchmark.run(spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=args.progress,
+                               summarise_only=args.summarise_only)
     except RankorderError as e:
         print(f"rankorder: error: {e}", file=sys.stderr)
         return 2
-    if result is None:
-        print(f"seed {args.only_seed} done in {args.out}/")
-        return 0
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -1,183 +1,179 @@
-"""Train and evaluate every arm on the same objects, rotations and seeds; summarise Monty's eval_stats.
+"""Monty's benchmark protocol for every arm, as Dask tasks; the summary is drawn from the tasks' records.
 
-Layout of ``OUT``: ``seed<s>/train-<training arm>/pretrained/`` (Monty's
-model), ``seed<s>/<arm>/eval_stats.csv`` (Monty's own per-episode table) and
-``trace.json`` (most likely object after every matching step),
-``benchmark.json``, ``table.md`` and ``monty.png``. A run whose outputs
-exist with a ``done.json`` is reused, so an interrupted benchmark resumes, and
-seeds can run in parallel processes (``--only-seed S``, each writing its own
-``seed<S>/``) before one run without it summarises them all.
+``--protocol 10distinctobj`` follows tbp.monty's ``randrot_noise_10distinctobj_surf_agent``:
+ten distinct objects, supervised training at Monty's 14 ``rotations_all``
+without noise, evaluation at random rotations (drawn per seed as Monty's
+``RandomRotation`` draws them) with Monty's standard sensor noise. The
+training-pose check (``base_config_10distinctobj_surf_agent``: stock
+evaluated at the training rotations, no noise) guards the objects and
+budgets. A noise sweep reruns seed 0 of every arm at further location-noise
+levels.
+
+Layout of ``OUT``: ``train-<training>/`` (Monty's saved model in
+``pretrained/``), ``eval/<arm>/noise<level>/seed<s>/rot<r>/`` and
+``training-pose/rot<r>/``, each with Monty's ``eval_stats.csv``, ``monty.log``
+and ``done.json`` (the task's record: every episode, CPU and wall time);
+``protocol.json``, ``table.md`` and ``monty.png``. Tasks with a ``done.json``
+are reused, so an interrupted benchmark resumes and a rerun gives the same table.
 """
 
 from __future__ import annotations
 
-import contextlib
-import csv
-import json
-import os
-import sys
-import tempfile
-import time
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from rankorder.errors import RankorderError
-from rankorder.monty import meshes, summary
+from rankorder.monty import diagnostics, meshes, summary, tasks
 
-#: training rotations: the first N of Monty's ``constants.rotations_all``
-TRAIN_ROTATIONS = [[0, 0, 0], [0, 90, 0], [0, 180, 0], [0, 270, 0], [90, 0, 0], [90, 180, 0]]
-#: evaluation rotations: none is a training rotation (the first three are Monty's tutorial's)
-EVAL_ROTATIONS = [[0, 15, 30], [7, 77, 2], [81, 33, 90], [30, 200, 45], [60, 300, 15], [15, 120, 70]]
-CORRECT = ("correct", "correct_mlh")
-FULL = {"exploration_steps": 40, "max_eval_steps": 40}
+FULL = {"exploration_steps": 100, "max_eval_steps": 50}
 QUICK = {"exploration_steps": 15, "max_eval_steps": 15}
+STANDARD_NOISE = 0.002   # m: Monty's location noise (camera_surf_noise_raw1)
+NOISE_LEVELS = (STANDARD_NOISE, 0.005, 0.01)
 
 
-def _arms(arms: list[str]) -> list[str]:
+@dataclass
+class Spec:
+    objects: list[str]
+    arms: list[str]
+    seeds: int = 3
+    train_rotations: int = 6           # the first N of Monty's rotations_all (its six cube faces)
+    eval_rotations: int = 10           # random rotations per seed
+    exploration_steps: int = FULL["exploration_steps"]
+    max_eval_steps: int = FULL["max_eval_steps"]
+    noise_levels: list[float] = field(default_factory=lambda: list(NOISE_LEVELS))
+    training_pose: bool = True
+    quick: bool = False
+
+
+def spec(protocol: str, arms: list[str], seeds: int, quick: bool = False, objects: list[str] | None = None,
+         rotations: int | None = None, eval_rotations: int | None = None, exploration_steps: int | None = None,
+         max_eval_steps: int | None = None, noise_levels: list[float] | None = None) -> Spec:
     from rankorder.monty.run import ARMS
 
+    if protocol != "10distinctobj":
+        raise RankorderError(f"--protocol must be 10distinctobj, got {protocol!r}")
     bad = [a for a in arms if a not in ARMS]
     if bad or not arms:
         raise RankorderError(f"--arms: unknown arm {', '.join(bad) or '(none)'}; known: {', '.join(ARMS)}")
-    return list(dict.fromkeys(arms))
+    arms = list(dict.fromkeys(["stock", *arms]))  # every comparison is against stock
+    objects = list(objects or meshes.DISTINCT_10)
+    if len(set(objects)) != len(objects):
+        raise RankorderError(f"--objects: give distinct object names, got {','.join(objects)!r}")
+    steps = dict(QUICK if quick else FULL)
+    steps.update({k: v for k, v in (("exploration_steps", exploration_steps), ("max_eval_steps", max_eval_steps))
+                  if v is not None})
+    if min(steps.values()) < 3:
+        raise RankorderError(f"steps must be >= 3, got {steps}")
+    s = Spec(objects=objects, arms=arms, seeds=seeds, quick=quick, **steps,
+             train_rotations=rotations if rotations is not None else (1 if quick else 6),
+             eval_rotations=eval_rotations if eval_rotations is not None else (1 if quick else 10),
+             noise_levels=list(noise_levels if noise_levels is not None else
+                               ((STANDARD_NOISE, 0.01) if quick else NOISE_LEVELS)))
+    if not 1 <= s.train_rotations <= 14:
+        raise RankorderError(f"--rotations must be in 1..14, got {s.train_rotations}")
+    if not 1 <= s.eval_rotations <= 100:
+        raise RankorderError(f"--eval-rotations must be in 1..100, got {s.eval_rotations}")
+    if seeds < 1:
+        raise RankorderError(f"--seeds must be >= 1, got {seeds}")
+    if not s.noise_levels or s.noise_levels[0] != STANDARD_NOISE or any(not 0 <= x < 0.1 for x in s.noise_levels):
+        raise RankorderError(f"--noise-levels must start with Monty's {STANDARD_NOISE} m and lie in [0, 0.1), "
+                             f"got {s.noise_levels}")
+    return s
 
 
-@contextlib.contextmanager
-def _quiet(log: Path):
-    """Send the process's stdout and stderr (Monty prints to both, also from C) to ``log`` meanwhile."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = [os.dup(1), os.dup(2)]
-    with open(log, "a") as f:
-        os.dup2(f.fileno(), 1)
-        os.dup2(f.fileno(), 2)
-        try:
-            with contextlib.redirect_stdout(f), contextlib.redirect_stderr(f):
-                yield
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            for fd, s in zip((1, 2), saved):
-                os.dup2(s, fd)
-                os.close(s)
+def plan(s: Spec, data_path: Path) -> list[dict]:
+    """Every task of the benchmark, in priority order: trainings, the training-pose check, seeds, the sweep."""
+    from rankorder.monty.run import ARMS, TRAININGS
 
-
-def _write_json(path: Path, obj) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=2)
-        f.write("\n")
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
-def _episodes(stats: Path, trace: list[dict], seed: int, rotations: list, n_objects: int) -> list[dict]:
-    rows = list(csv.DictReader(stats.open()))
+    train_rot = tasks.rotations_all()[:s.train_rotations]
+    common = {"data_path": str(data_path), "objects": s.objects, "exploration_steps": s.exploration_steps,
+              "max_eval_steps": s.max_eval_steps}
     out = []
-    for i, row in enumerate(rows):
-        t = trace[i] if i < len(trace) else {"mlh": []}
-        out.append({"seed": seed, "object": row["primary_target_object"], "rotation": rotations[min(i // n_objects, len(rotations) - 1)],
-                    "result": row["primary_performance"],
-                    "correct": row["primary_performance"] in CORRECT, "most_likely_object": row["most_likely_object"],
-                    "matching_steps": int(float(row["num_steps"])), "monty_steps": int(float(row["monty_steps"])),
-                    "rotation_error": float(row["rotation_error"]) if row.get("rotation_error") else None,
-                    "mlh": t["mlh"]})
+    for t in dict.fromkeys(ARMS[a].training for a in s.arms):
+        out.append({**common, "kind": "train", "arm": TRAININGS[t], "training": t, "dir": f"train-{t}",
+                    "rotations": train_rot, "rotation_index": list(range(len(train_rot))), "seed": 0,
+                    "priority": 100})
+
+    def evals(arm, seed, rotations, directory, noise, priority, group):
+        for r, rot in enumerate(rotations):
+            out.append({**common, "kind": "eval", "arm": arm, "dir": f"{directory}/rot{r}", "rotations": [rot],
+                        "rotation_index": [r], "seed": seed, "noise": noise is not None,
+                        "location_noise": noise or 0.0, "model": f"train-{ARMS[arm].training}/pretrained",
+                        "priority": priority, "group": group})
+
+    if s.training_pose:
+        evals("stock", 0, train_rot, "training-pose", None, 90, "training_pose")
+    for seed in range(s.seeds):
+        for a in s.arms:
+            evals(a, seed, tasks.eval_rotations(seed, s.eval_rotations), f"eval/{a}/noise{STANDARD_NOISE}/seed{seed}",
+                  STANDARD_NOISE, 50 - seed, "protocol")
+    for level in s.noise_levels[1:]:
+        for a in s.arms:
+            evals(a, 0, tasks.eval_rotations(0, s.eval_rotations), f"eval/{a}/noise{level}/seed0", level, 10,
+                  f"noise{level}")
     return out
 
 
-def run(objects: list[str], rotations: int, arms: list[str], seeds: int, out: Path, quick: bool = False,
-        eval_rotations: int | None = None, exploration_steps: int | None = None, max_eval_steps: int | None = None,
-        progress: bool = True, only_seed: int | None = None) -> dict | None:
-    from rankorder.monty import run as monty_run
+def run(s: Spec, out: Path, scheduler: str | None = None, workers: int = 2, progress: bool = True,
+        summarise_only: bool = False) -> dict:
+    """Run every task not done yet (``summarise_only``: none) and write the summary of what is done."""
+    from rankorder.cluster import client as cluster_client
 
-    arms = _arms(arms)
-    if not objects or len(set(objects)) != len(objects):
-        raise RankorderError(f"--objects: give distinct object names, got {','.join(objects)!r}")
-    if not 1 <= rotations <= len(TRAIN_ROTATIONS):
-        raise RankorderError(f"--rotations must be in 1..{len(TRAIN_ROTATIONS)}, got {rotations}")
-    n_eval = eval_rotations if eval_rotations is not None else (1 if quick else 4)
-    if not 1 <= n_eval <= len(EVAL_ROTATIONS):
-        raise RankorderError(f"--eval-rotations must be in 1..{len(EVAL_ROTATIONS)}, got {n_eval}")
-    if seeds < 1:
-        raise RankorderError(f"--seeds must be >= 1, got {seeds}")
-    steps = dict(QUICK if quick else FULL)
-    if exploration_steps is not None:
-        steps["exploration_steps"] = exploration_steps
-    if max_eval_steps is not None:
-        steps["max_eval_steps"] = max_eval_steps
-    if min(steps.values()) < 3:
-        raise RankorderError(f"steps must be >= 3, got {steps}")
-    data_path = meshes.build(objects)
-    train_rot, eval_rot = TRAIN_ROTATIONS[:rotations], EVAL_ROTATIONS[:n_eval]
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    trainings = list(dict.fromkeys(monty_run.ARMS[a][2] for a in arms))
-    run_seeds = range(seeds) if only_seed is None else [only_seed]
-    if only_seed is not None and not 0 <= only_seed < seeds:
-        raise RankorderError(f"--only-seed must be in 0..{seeds - 1}, got {only_seed}")
-    total = len(run_seeds) * (len(trainings) * len(objects) * len(train_rot) + len(arms) * len(objects) * len(eval_rot))
-    common = dict(data_path=data_path, objects=objects, **steps)
-    bar = _bar(total, progress)
-    log = out / "monty.log"
-    result_arms = {a: {"episodes": [], "wall_s": [], "eval_stats": []} for a in arms}
-    training = {}
-    try:
-        for seed in run_seeds:
-            for t in trainings:
-                d = out / f"seed{seed}" / f"train-{t}"
-                bar.set_description(f"seed {seed} train {t}")
-                wall = _run_once(d, lambda: monty_run.compose("train", t, rotations=train_rot, seed=seed,
-                                                               output_dir=d, **common), bar, log, len(objects) * len(train_rot))
-                training.setdefault(t, []).append(wall)
-            for a in arms:
-                d = out / f"seed{seed}" / a
-                model = out / f"seed{seed}" / f"train-{monty_run.ARMS[a][2]}" / "pretrained"
-                bar.set_description(f"seed {seed} eval {a}")
-                wall = _run_once(d, lambda: monty_run.compose("eval", a, rotations=eval_rot, seed=seed, output_dir=d,
-                                                               model_path=model, **common), bar, log,
-                                 len(objects) * len(eval_rot), trace=True)
-                trace = json.loads((d / "trace.json").read_text())
-                result_arms[a]["episodes"] += _episodes(d / "eval_stats.csv", trace, seed, eval_rot, len(objects))
-                result_arms[a]["wall_s"].append(wall)
-                result_arms[a]["eval_stats"].append(str((d / "eval_stats.csv").relative_to(out)))
-    finally:
-        bar.close()
-    if only_seed is not None:
-        return None
-    result = {
-        "objects": objects, "train_rotations": train_rot, "eval_rotations": eval_rot, "seeds": seeds,
-        "quick": quick, **steps, "data_path": str(data_path), "training_wall_s": training,
-        "arms": {a: summary.arm(v, seeds, CORRECT) for a, v in result_arms.items()},
-    }
-    result["against"] = summary.against(result)
-    _write_json(out / "benchmark.json", result)
+    todo = plan(s, meshes.build(s.objects))
+    records = {t["dir"]: tasks.done(out, t) for t in todo}
+    pending = [t for t in todo if records[t["dir"]] is None]
+    bar = _bar(sum(_episodes(t) for t in todo), progress)
+    bar.update(sum(_episodes(t) for t in todo if records[t["dir"]] is not None))
+    if pending and not summarise_only:
+        from distributed import as_completed
+
+        client, cluster = cluster_client(scheduler, workers, processes=True)
+        futures = {}
+        try:
+            trained = {}
+            for t in pending:
+                after = trained.get(t.get("model", "").split("/")[0])
+                f = client.submit(tasks.execute, t, str(out.resolve()), *([after] if after is not None else []),
+                                  key=f"rankorder-monty-{t['dir'].replace('/', '-')}", priority=t["priority"],
+                                  pure=False)
+                futures[f.key] = (f, t)
+                if t["kind"] == "train":
+                    trained[t["dir"]] = f
+            for f in as_completed([f for f, _ in futures.values()]):
+                task = futures[f.key][1]
+                if f.status == "error":
+                    raise RankorderError(f"Monty task {task['dir']} failed: {f.exception()} (its log: "
+                                         f"{out / task['dir'] / 'monty.log'}); rerun to resume")
+                records[task["dir"]] = f.result()
+                bar.update(_episodes(task))
+        except BaseException:
+            client.cancel([f for f, _ in futures.values()])  # finished tasks keep their files
+            raise
+        finally:
+            bar.close()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    bar.close()
+    result = summary.summarise({**asdict(s), "noise_standard": STANDARD_NOISE}, todo, records)
+    if (out / "train-packet" / "pretrained" / "model.pt").is_file():
+        result["packet_model"] = diagnostics.packet_model(out / "train-packet" / "pretrained" / "model.pt")
+    tasks.write_json(out / "protocol.json", result)
     (out / "table.md").write_text(summary.table(result))
     summary.figure(result, out / "monty.png")
     return result
 
 
-def _run_once(d: Path, make_cfg, bar, log: Path, episodes: int, trace: bool = False) -> float:
-    from rankorder.monty import experiments
-    from rankorder.monty import run as monty_run
-
-    done = d / "done.json"
-    if done.is_file():
-        bar.update(episodes)
-        return json.loads(done.read_text())["wall_s"]
-    d.mkdir(parents=True, exist_ok=True)
-    experiments.TRACES.clear()
-    with _quiet(log):
-        wall = monty_run.run(make_cfg(), on_episode=lambda: bar.update(1))
-    if trace:
-        _write_json(d / "trace.json", experiments.TRACES)
-    _write_json(done, {"wall_s": wall, "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
-    return wall
+def _episodes(task: dict) -> int:
+    return len(task["objects"]) * len(task["rotations"])
 
 
 def _bar(total: int, enabled: bool):
+    import os
+
     from tqdm import tqdm
 
-    # the bar writes to its own copy of stderr, which _quiet leaves alone
     stream = os.fdopen(os.dup(2), "w", buffering=1)
     return tqdm(total=total, unit="episode", file=stream, disable=not enabled, dynamic_ncols=True)
-

@@ -1,42 +1,49 @@
-"""A Monty learning module that adds the paper's temporal components to ``EvidenceGraphLM``.
+"""A Monty learning module that adds the paper's temporal components to ``EvidenceGraphLM``, one switch each.
 
-What changes against the stock ``EvidenceGraphLM`` (docs/monty.md lists it per arm):
+Each component is off unless its arm turns it on (docs/monty.md lists the arms),
+so an arm differs from the one it builds on by exactly one switch:
 
-- training: at the end of every supervised episode (``_update_memory``) the
-  sequence of packets the sensor module sent is turned into STDP transition
-  weights (:func:`rankorder.algorithm.learn_weights`, the paper's window) and
-  added to the weights of the labelled object;
-- matching: each new packet is scored against every object's weights with the
-  causal alignment (:func:`~rankorder.algorithm.alignment`), whose
-  log-likelihood feeds an :class:`~rankorder.algorithm.AdaptiveEvidenceAccumulator`;
-  every hypothesis of object ``c`` gets ``alignment_gain * P(c)`` added to its
-  present evidence;
-- evidence weighting: object ``c``'s ``past_weight`` is the accumulator's
-  ``lambda_c`` and its ``present_weight`` ``1 - lambda_c`` (they sum to 1, so
-  Monty's update is the paper's leaky average);
-- displacement: ``sensed`` keeps Monty's; ``latency`` replaces its length by
-  the :class:`~rankorder.algorithm.LatencyDecoder`'s ``v * delta_t`` (one sensor
-  step, ``v`` the mean step length measured in training: the paper's uniform
-  velocity assumption) along the sensed direction; ``both`` averages the two;
-- terminal condition: besides Monty's own, the episode ends in a match on
-  object ``c`` once the accumulator gives ``P(c) >= confidence`` after
-  ``min_packets`` packets and ``c`` is Monty's most likely object.
+- ``stdp_evidence``: matching scores each new packet against every object's
+  STDP transition weights with the causal alignment
+  (:func:`~rankorder.algorithm.alignment`) on per-object Frobenius-normalised
+  weights (:func:`~rankorder.algorithm.scoring.normalised_weights`, so an
+  object with more or larger weights does not win by size), and every
+  hypothesis of object ``c`` gets ``alignment_gain * P(c)`` added to its present
+  evidence;
+- ``leak``: object ``c``'s ``past_weight`` is its learned ``lambda_c`` and its
+  ``present_weight`` ``1 - lambda_c`` (Monty's ``evidence*past + new*present`` is
+  then the paper's leaky average); off, they are Monty's 1 and 1;
+- ``displacement``: ``sensed`` keeps Monty's; ``latency`` replaces the length of
+  each displacement by the :class:`~rankorder.algorithm.LatencyDecoder`'s
+  ``v * delta_t``, with ``delta_t`` the packets' onset gap in sensor steps and
+  ``v`` the uniform speed estimated from the episode's earlier steps, along
+  the sensed direction; a hypothesis-testing jump (a sensed step longer than
+  ``jump_factor`` times the decoded one) keeps its sensed displacement.
+
+Training is the same for every switch setting (``_update_memory``, the end of
+each supervised episode): Monty's graph update, then the episode's packet
+sequence adds STDP weights to the labelled object's matrix
+(:func:`~rankorder.algorithm.learn_weights`), then the episode is replayed
+through an :class:`~rankorder.algorithm.AdaptiveEvidenceAccumulator` over every
+object learned so far and the labelled object's lambda adapts after each
+packet from the accumulator's prediction error ``1 - E[label]``, the paper's
+rule ``lambda += alpha * (0.5 - error)``. Weights and lambdas are saved in the
+model's state and loaded at evaluation, where lambda is held fixed.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from tbp.monty.frameworks.experiments.mode import ExperimentMode
 from tbp.monty.frameworks.models.evidence_matching.learning_module import EvidenceGraphLM
 
 from rankorder.algorithm import AdaptiveEvidenceAccumulator, LatencyDecoder, alignment, learn_weights
-from rankorder.algorithm.scoring import log_likelihood
+from rankorder.algorithm.scoring import log_likelihood, normalised_weights
 from rankorder.errors import RankorderError
-from rankorder.plasticity import STDP
 from rankorder.monty.features import NEURONS, silent_as_nan
-from rankorder.monty.sensor import PACKET
+from rankorder.monty.sensor import ONSET, PACKET
+from rankorder.plasticity import STDP
 
-DISPLACEMENTS = ("sensed", "latency", "both")
+DISPLACEMENTS = ("sensed", "latency")
 
 
 class _DisplacementRewriter:
@@ -60,34 +67,37 @@ class _DisplacementRewriter:
 
 
 class RankOrderLM(EvidenceGraphLM):
-    def __init__(self, *args, channel: str = "patch", displacement: str = "sensed", alignment_gain: float = 1.0,
-                 initial_lambda: float = 0.5, lambda_alpha: float = 0.001, confidence: float = 0.9,
-                 min_packets: int = 5, **kwargs) -> None:
+    def __init__(self, *args, channel: str = "patch", stdp_evidence: bool = False, leak: bool = False,
+                 displacement: str = "sensed", alignment_gain: float = 1.0, initial_lambda: float = 0.5,
+                 lambda_alpha: float = 0.01, jump_factor: float = 3.0, **kwargs) -> None:
         if displacement not in DISPLACEMENTS:
             raise RankorderError(f"displacement must be one of {DISPLACEMENTS}, got {displacement!r}")
-        # per-object past/present weights are set before each object's update: one thread
-        kwargs["use_multithreading"] = False
+        if leak:  # per-object past/present weights are set before each object's update: one thread
+            kwargs["use_multithreading"] = False
         super().__init__(*args, **kwargs)
         self.channel, self.displacement = channel, displacement
-        self.alignment_gain, self.confidence, self.min_packets = float(alignment_gain), float(confidence), int(min_packets)
+        self.stdp_evidence, self.leak = bool(stdp_evidence), bool(leak)
+        self.alignment_gain, self.jump_factor = float(alignment_gain), float(jump_factor)
         self.initial_lambda, self.lambda_alpha = float(initial_lambda), float(lambda_alpha)
         self.plasticity = STDP()
         self.stdp_weights: dict[str, np.ndarray] = {}
-        self.path_length, self.path_steps = 0.0, 0.0
+        self.lambdas: dict[str, float] = {}
+        self.lambda_history: dict[str, list[float]] = {}
+        self.sequences: dict[str, list[np.ndarray]] = {}   # every training episode's packets, per object
         self.hypotheses_updater = _DisplacementRewriter(self.hypotheses_updater, self._rewrite_displacement)
         self._displacer = getattr(self.hypotheses_updater, "_hypotheses_displacer", None)
-        if self._displacer is None or not hasattr(self._displacer, "past_weight"):
+        if leak and (self._displacer is None or not hasattr(self._displacer, "past_weight")):
             raise RankorderError("this tbp.monty has no DefaultHypothesesDisplacer with past_weight")
         self._reset_episode()
 
     # ------------------------------------------------------------ episode state
     def _reset_episode(self) -> None:
-        self.objects: list[str] = []
-        self.accumulator: AdaptiveEvidenceAccumulator | None = None
         self.previous_packet: np.ndarray | None = None
-        self.packets = 0
         self.bonus: dict[str, float] = {}
-        self.lambda_trace: list[float] = []
+        self.onsets: list[float] = []
+        self.path_length, self.path_steps = 0.0, 0.0
+        self.jumps = 0
+        self._decoded: tuple[int, np.ndarray] | None = None
 
     def reset_stm(self) -> None:
         super().reset_stm()
@@ -97,20 +107,15 @@ class RankOrderLM(EvidenceGraphLM):
     # ------------------------------------------------------------ training
     def _update_memory(self) -> None:
         feats = self.buffer.get_all_features_on_object().get(self.channel, {})
-        locations = np.asarray(self.buffer.get_all_locations_on_object(), dtype=float).reshape(-1, 3)
         super()._update_memory()
         label = self.detected_object
         if label is None or PACKET not in feats:
             return
         times = silent_as_nan(np.asarray(feats[PACKET], dtype=float))
-        keep = ~np.all(np.isnan(times), axis=1)
-        self.learn_packets(label, times[keep])
-        onsets = np.asarray(feats.get("packet_step", []), dtype=float).ravel()
-        if len(onsets) == len(locations) and len(onsets) > 1:
-            steps = np.diff(onsets)
-            ok = np.isfinite(steps) & (steps > 0)
-            self.path_length += float(np.linalg.norm(np.diff(locations, axis=0), axis=1)[ok].sum())
-            self.path_steps += float(steps[ok].sum())
+        times = times[~np.all(np.isnan(times), axis=1)]
+        self.sequences.setdefault(label, []).append(times)
+        self.learn_packets(label, times)
+        self.learn_lambda(label, times)
 
     def learn_packets(self, label: str, times: np.ndarray) -> None:
         """Add the STDP weights of one episode's packet sequence ``times`` (k, n; NaN silent) to ``label``."""
@@ -120,97 +125,93 @@ class RankOrderLM(EvidenceGraphLM):
             w = learn_weights(times[None], self.plasticity, w)
         self.stdp_weights[label] = w
 
-    @property
-    def velocity(self) -> float:
-        """Assumed uniform speed, metres per sensor step (mean over training packets)."""
-        return self.path_length / self.path_steps if self.path_steps > 0 else 0.0
+    def learn_lambda(self, label: str, times: np.ndarray) -> None:
+        """Replay ``times`` through the accumulator; adapt ``label``'s lambda from ``1 - E[label]`` after each pair."""
+        objects = sorted(self.stdp_weights)
+        c = objects.index(label)
+        acc = AdaptiveEvidenceAccumulator(len(objects), self.initial_lambda, self.lambda_alpha)
+        acc.lambdas[:] = [self.lambdas.get(o, self.initial_lambda) for o in objects]
+        weights = normalised_weights(np.stack([self.stdp_weights[o] for o in objects]))
+        history = self.lambda_history.setdefault(label, [])
+        for prev, cur in zip(times[:-1], times[1:]):
+            acc.update(log_likelihood(alignment(prev, cur, weights)))
+            history.append(acc.adapt_lambda(c, float(np.clip(1.0 - acc.evidence[c], 0.0, 1.0))))
+        self.lambdas[label] = float(acc.lambdas[c])
 
     # ------------------------------------------------------------ matching
+    def _speed(self) -> float:
+        return self.path_length / self.path_steps if self.path_steps > 0 else 0.0
+
     def _rewrite_displacement(self, d):
-        if d is None or self.displacement == "sensed" or self.velocity <= 0:
+        """The latency rule on this step's displacement (``sensed``: unchanged), decided once per step
+        (Monty displaces every object's hypotheses with the same vector)."""
+        if d is None or self.displacement == "sensed" or len(self.onsets) < 2:
             return d
-        d = np.asarray(d, dtype=float)
+        if self._decoded is not None and self._decoded[0] == len(self.onsets):
+            return self._decoded[1]
+        self._decoded = (len(self.onsets), self._decode(np.asarray(d, dtype=float)))
+        return self._decoded[1]
+
+    def _decode(self, d: np.ndarray) -> np.ndarray:
         norm = float(np.linalg.norm(d))
-        if norm == 0:
+        gap = self.onsets[-1] - self.onsets[-2]
+        if norm == 0 or not gap > 0:
             return d
-        length = float(LatencyDecoder(self.velocity).decode_displacement(1.0, 0.0)[0])
-        decoded = d / norm * length
-        return decoded if self.displacement == "latency" else (d + decoded) / 2
+        v = self._speed()
+        length = float(LatencyDecoder(v).decode_displacement(gap, 0.0)[0]) if v > 0 else norm
+        if v > 0 and norm > self.jump_factor * length:  # a jump: the traversal's speed does not apply
+            self.jumps += 1
+            return d
+        self.path_length += norm
+        self.path_steps += gap
+        return d / norm * length
 
     def _update_possible_matches(self, ctx, query):
         self.bonus = {}
-        packet = query[0].get(self.channel, {}).get(PACKET) if query and query[0] else None
-        if packet is not None:
+        msg = query[0].get(self.channel, {}) if query and query[0] else {}
+        if msg.get(ONSET) is not None:
+            self.onsets.append(float(msg[ONSET]))
+        packet = msg.get(PACKET)
+        if packet is not None and self.stdp_evidence:
             self._score_packet(silent_as_nan(np.asarray(packet, dtype=float)))
         super()._update_possible_matches(ctx, query)
 
     def _score_packet(self, cur: np.ndarray) -> None:
-        objects = sorted(self.get_all_known_object_ids())
-        if objects != self.objects:
-            self.objects = objects
-            self.accumulator = AdaptiveEvidenceAccumulator(len(objects), self.initial_lambda, self.lambda_alpha)
+        objects = sorted(o for o in self.get_all_known_object_ids() if o in self.stdp_weights)
         if self.previous_packet is not None and objects:
-            n = len(NEURONS)
-            weights = np.stack([self.stdp_weights.get(o, np.zeros((n, n))) for o in objects])
+            weights = normalised_weights(np.stack([self.stdp_weights[o] for o in objects]))
             ll = log_likelihood(alignment(self.previous_packet, cur, weights))
-            self.accumulator.update(ll)
-            best = self.accumulator.best_hypothesis
-            self.accumulator.adapt_lambda(best, float(np.clip(1.0 - np.exp(ll[best]), 0.0, 1.0)))
             self.bonus = {o: self.alignment_gain * float(np.exp(ll[i])) for i, o in enumerate(objects)}
-            self.lambda_trace.append(float(self.accumulator.lambdas[best]))
-            self.packets += 1
         self.previous_packet = cur
 
     def lambda_for(self, graph_id: str) -> float:
-        if self.accumulator is None or graph_id not in self.objects:
-            return self.initial_lambda
-        return float(self.accumulator.lambdas[self.objects.index(graph_id)])
+        return self.lambdas.get(graph_id, self.initial_lambda)
 
     def _update_evidence(self, features, displacement, graph_id) -> None:
-        lam = self.lambda_for(graph_id)
-        self._displacer.past_weight, self._displacer.present_weight = lam, 1.0 - lam
+        present = 1.0
+        if self.leak:
+            lam = self.lambda_for(graph_id)
+            present = 1.0 - lam
+            self._displacer.past_weight, self._displacer.present_weight = lam, present
         super()._update_evidence(features, displacement, graph_id)
         extra = self.bonus.get(graph_id, 0.0)
         hyp = self._hypotheses.get(graph_id)
         if extra and hyp is not None and len(hyp.evidence):
-            hyp.evidence += (1.0 - lam) * extra
-
-    # ------------------------------------------------------------ terminal condition
-    def update_terminal_condition(self):
-        state = super().update_terminal_condition()
-        if state == "match" or getattr(self, "mode", None) is not ExperimentMode.EVAL or self.accumulator is None:
-            return state
-        best = self.objects[self.accumulator.best_hypothesis]
-        sure = self.accumulator.evidence.max() >= self.confidence and self.packets >= self.min_packets
-        if sure and self.current_mlh.get("graph_id") == best:
-            self._declare_match(best)
-        return self.terminal_state
-
-    def _declare_match(self, graph_id: str) -> None:
-        mlh = self.current_mlh
-        r_inv = mlh["rotation"].inv()
-        euler = np.round(r_inv.as_euler("xyz", degrees=True), 3) % 360
-        self.possible_matches = [graph_id]
-        self.detected_pose = np.concatenate([mlh["location"], euler, [mlh["scale"]]])
-        self.detected_rotation_r = mlh["rotation"]
-        self.buffer.add_overall_stats({
-            "detected_path": mlh["location"], "detected_location_on_model": mlh["location"],
-            "detected_location_rel_body": self.buffer.last_location, "detected_rotation": euler,
-            "detected_rotation_quat": r_inv.as_quat(), "detected_scale": 1,
-            "rankorder_terminal": True,
-        })
-        self.set_individual_ts("match")
+            hyp.evidence += present * extra
 
     # ------------------------------------------------------------ persistence
     def state_dict(self):
         memo = super().state_dict()
         memo["rankorder"] = {"stdp_weights": {k: np.array(v) for k, v in self.stdp_weights.items()},
-                             "path_length": self.path_length, "path_steps": self.path_steps}
+                             "lambdas": dict(self.lambdas),
+                             "lambda_history": {k: list(v) for k, v in self.lambda_history.items()},
+                             "sequences": {k: [np.array(t) for t in v] for k, v in self.sequences.items()}}
         return memo
 
     def load_state_dict(self, memento) -> None:
         extra = memento.get("rankorder", {})
         self.stdp_weights = {k: np.array(v, dtype=float) for k, v in extra.get("stdp_weights", {}).items()}
-        self.path_length = float(extra.get("path_length", 0.0))
-        self.path_steps = float(extra.get("path_steps", 0.0))
+        self.lambdas = {k: float(v) for k, v in extra.get("lambdas", {}).items()}
+        self.lambda_history = {k: list(v) for k, v in extra.get("lambda_history", {}).items()}
+        self.sequences = {k: [np.array(t, dtype=float) for t in v] for k, v in extra.get("sequences", {}).items()}
         super().load_state_dict({k: v for k, v in memento.items() if k != "rankorder"})

@@ -1,14 +1,20 @@
-"""pybullet_data meshes in Monty's MuJoCo object layout, built once and cached.
+"""pybullet_data and robosuite meshes in Monty's MuJoCo object layout, built once and cached.
 
 Each object becomes ``<root>/<name>/{textured.obj, texture_map.png, metadata.json}``,
 the layout ``tbp.monty.simulators.mujoco.MuJoCoSimulator`` loads from its
 ``data_path``. The mesh is recentred on its bounding-box centre, turned so that
 its up axis is MuJoCo-world y (Monty's convention), and scaled so that its
-largest extent is :data:`SIZE_M`; ``mtllib``/``usemtl`` lines are dropped. Every
-object gets the same one-colour texture, so shape alone must identify it.
+largest extent is :data:`SIZE_M`; ``mtllib``/``usemtl`` lines are dropped.
+An object keeps its own texture (the ``map_Kd`` image its material file
+names, mapped through the file's own UV coordinates) wherever it has one;
+an object without one gets the one-colour :data:`COLOUR`.
 
-The output depends only on the source file and :data:`VERSION`: the cache key
-is a hash of both, and files are written to a temporary directory, then renamed.
+Sources: pybullet_data's named meshes and ``random_urdfs`` (:data:`MESHES`),
+and robosuite 1.5.2's household meshes (:data:`ROBOSUITE`; only its files are
+read, nothing of robosuite is imported or run).
+
+The output depends only on the source files and :data:`VERSION`: the cache key
+is a hash of them, and files are written to a temporary directory, then renamed.
 """
 
 from __future__ import annotations
@@ -26,9 +32,9 @@ import numpy as np
 
 from rankorder.errors import RankorderError
 
-VERSION = 1
+VERSION = 2
 SIZE_M = 0.12                 # largest extent of every object, metres
-COLOUR = (150, 150, 150)      # the one RGB texture colour of every object
+COLOUR = (150, 150, 150)      # the RGB colour of an object without a texture of its own
 #: name -> (file in pybullet_data, up axis of the file)
 MESHES: dict[str, tuple[str, str]] = {
     "mug": ("objects/mug.obj", "z"),
@@ -39,6 +45,12 @@ MESHES: dict[str, tuple[str, str]] = {
     "soccerball": ("soccerball.obj", "z"),
     "teddy": ("teddy2_VHACD_CHs.obj", "z"),
 }
+#: name -> (file under robosuite's models/assets/objects/meshes, up axis)
+ROBOSUITE: dict[str, tuple[str, str]] = {
+    name: (f"{name}.obj", "z") for name in ("bottle", "bread", "can", "cereal", "lemon", "milk")
+}
+#: the ten distinct objects of ``--protocol 10distinctobj`` (docs/monty.md says why these)
+DISTINCT_10 = ("mug", "duck", "bunny", "torus", "lego", "soccerball", "bread", "can", "cereal", "lemon")
 N_RANDOM = 1000
 METADATA = {"refpos": [0.0, 0.0, 0.0], "refquat": [1.0, 0.0, 0.0, 0.0], "scale": [1.0, 1.0, 1.0]}
 
@@ -51,15 +63,30 @@ def pybullet_data_path() -> Path:
     return Path(pybullet_data.getDataPath())
 
 
+def robosuite_meshes_path() -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec("robosuite")
+    if spec is None or not spec.origin:
+        raise RankorderError("robosuite is not installed in the Monty environment (make monty installs it)")
+    return Path(spec.origin).parent / "models" / "assets" / "objects" / "meshes"
+
+
 def source_file(name: str, data_root: Path | None = None) -> tuple[Path, str]:
-    """The pybullet_data file and up axis of object ``name`` (a named mesh or ``randomNNN``)."""
+    """The source file and up axis of object ``name`` (a named mesh, a robosuite mesh or ``randomNNN``)."""
+    if name in ROBOSUITE:
+        rel, up = ROBOSUITE[name]
+        path = robosuite_meshes_path() / rel
+        if not path.is_file():
+            raise RankorderError(f"Monty object {name!r}: mesh file {path} not found")
+        return path, up
     if name in MESHES:
         rel, up = MESHES[name]
     elif name.startswith("random") and name[6:].isdigit() and len(name) == 9 and int(name[6:]) < N_RANDOM:
         i = int(name[6:])
         rel, up = f"random_urdfs/{i:03d}/{i:03d}.obj", "z"
     else:
-        raise RankorderError(f"unknown Monty object {name!r}; known: {', '.join(MESHES)}, "
+        raise RankorderError(f"unknown Monty object {name!r}; known: {', '.join([*MESHES, *ROBOSUITE])}, "
                              f"random000-random{N_RANDOM - 1:03d}")
     path = (data_root or pybullet_data_path()) / rel
     if not path.is_file():
@@ -77,6 +104,23 @@ def _png(rgb: tuple[int, int, int], size: int = 8) -> bytes:
 
     ihdr = struct.pack(">IIBBBBB", size, size, 8, 2, 0, 0, 0)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
+
+
+def texture_file(obj: Path) -> Path | None:
+    """The image the OBJ's material file names as ``map_Kd``, if the OBJ has UVs and that image is a PNG."""
+    text = obj.read_text(errors="replace")
+    if not any(ln.startswith("vt ") for ln in text.splitlines()):
+        return None
+    for ln in text.splitlines():
+        if ln.startswith("mtllib "):
+            mtl = obj.parent / ln.split(None, 1)[1].strip()
+            if not mtl.is_file():
+                return None
+            for m in mtl.read_text(errors="replace").splitlines():
+                if m.strip().startswith("map_Kd "):
+                    png = (mtl.parent / m.strip().split(None, 1)[1].strip()).resolve()
+                    return png if png.suffix.lower() == ".png" and png.is_file() else None
+    return None
 
 
 def _up_to_y(up: str) -> np.ndarray:
@@ -124,11 +168,13 @@ def build(names: list[str], root: Path | None = None, data_root: Path | None = N
     keyed = []
     for name in names:
         path, up = source_file(name, data_root)
-        digest = hashlib.sha256(path.read_bytes() + f"{VERSION}{up}{SIZE_M}{COLOUR}".encode()).hexdigest()[:16]
-        keyed.append((name, path, up, digest))
+        texture = texture_file(path)
+        image = texture.read_bytes() if texture else b""
+        digest = hashlib.sha256(path.read_bytes() + image + f"{VERSION}{up}{SIZE_M}{COLOUR}".encode()).hexdigest()[:16]
+        keyed.append((name, path, up, image, digest))
     key = hashlib.sha256("".join(d for *_, d in sorted(keyed)).encode()).hexdigest()[:12]
     data_path = root / key
-    for name, path, up, digest in keyed:
+    for name, path, up, image, digest in keyed:
         target = data_path / name
         stamp = target / "metadata.json"
         if stamp.is_file():
@@ -137,11 +183,12 @@ def build(names: list[str], root: Path | None = None, data_root: Path | None = N
         tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=target.parent))
         try:
             (tmp / "textured.obj").write_text(normalised_obj(path.read_text(errors="replace"), up))
-            (tmp / "texture_map.png").write_bytes(_png(COLOUR))
+            (tmp / "texture_map.png").write_bytes(image or _png(COLOUR))
             (tmp / "metadata.json").write_text(json.dumps(METADATA) + "\n")
             (tmp / "source.json").write_text(json.dumps({"file": str(path.relative_to(path.parents[1]))
                                                          if name.startswith("random") else path.name,
-                                                         "up": up, "size_m": SIZE_M, "sha": digest}) + "\n")
+                                                         "up": up, "size_m": SIZE_M, "textured": bool(image),
+                                                         "sha": digest}) + "\n")
             try:
                 os.rename(tmp, target)
             except OSError:  # built concurrently by another process: keep theirs

@@ -1,4 +1,11 @@
-"""The benchmark's numbers: per-arm accuracy with a 95 % CI over seeds, steps, wall time; table and figure."""
+"""The protocol's numbers from its tasks' records: statistics that fit a paired design, the table, the figure.
+
+Every arm is evaluated on the same episodes (object x rotation x seed), so an
+arm is compared with stock episode by episode: an exact McNemar test on the
+discordant pairs, and the accuracy difference with a 95 % bootstrap interval
+resampling objects (the unit the result should generalise over). Seeds share
+nothing but the protocol, so they are pooled, not treated as replicates.
+"""
 
 from __future__ import annotations
 
@@ -6,17 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
+BOOTSTRAP = 2000
+CONTACTS = 8   # the paper's H1: dense Monty's accuracy after 8 contacts
 
-def mean_ci(values) -> tuple[float, float | None, float | None]:
-    """Mean and two-sided 95 % Student-t interval over seeds (``None`` bounds with one seed)."""
-    v = np.asarray(values, dtype=float)
-    m = float(v.mean())
-    if v.size < 2:
-        return m, None, None
-    from scipy import stats
 
-    h = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return m, m - h, m + h
+def mcnemar(arm: list[bool], base: list[bool]) -> dict:
+    """Exact two-sided McNemar test of paired outcomes: ``b`` arm right / base wrong, ``c`` the reverse."""
+    from scipy.stats import binomtest
+
+    a, s = np.asarray(arm, bool), np.asarray(base, bool)
+    b, c = int(np.sum(a & ~s)), int(np.sum(~a & s))
+    p = 1.0 if b + c == 0 else float(binomtest(b, b + c, 0.5).pvalue)
+    return {"arm_only": b, "stock_only": c, "p": p}
 
 
 def curve(episodes: list[dict], max_steps: int) -> list[float]:
@@ -34,74 +42,188 @@ def curve(episodes: list[dict], max_steps: int) -> list[float]:
     return acc
 
 
-def arm(v: dict, seeds: int, correct: tuple[str, ...]) -> dict:
-    eps = v["episodes"]
-    per_seed = [float(np.mean([e["correct"] for e in eps if e["seed"] == s])) for s in range(seeds)]
-    m, lo, hi = mean_ci(per_seed)
-    steps = [e["matching_steps"] for e in eps]
-    results = {}
+def steps_to(acc: list[float], target: float) -> int | None:
+    return next((k for k, a in enumerate(acc) if a >= target - 1e-12), None)
+
+
+def _by_object(episodes: list[dict]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {}
+    for e in episodes:
+        out.setdefault(e["object"], []).append(e)
+    return out
+
+
+def bootstrap(arm: list[dict], base: list[dict], stat, reps: int = BOOTSTRAP, seed: int = 0) -> list[float | None]:
+    """95 % percentile interval of ``stat(arm_episodes, base_episodes)`` resampling objects with replacement."""
+    a, b = _by_object(arm), _by_object(base)
+    names = sorted(set(a) & set(b))
+    rng = np.random.default_rng(seed)
+    vals = []
+    for _ in range(reps):
+        pick = rng.choice(len(names), len(names))
+        va = [e for i in pick for e in a[names[i]]]
+        vb = [e for i in pick for e in b[names[i]]]
+        v = stat(va, vb)
+        if v is not None:
+            vals.append(v)
+    if len(vals) < reps / 2:
+        return [None, None]
+    return [float(np.percentile(vals, 2.5)), float(np.percentile(vals, 97.5))]
+
+
+def _accuracy(eps: list[dict]) -> float:
+    return float(np.mean([e["correct"] for e in eps])) if eps else float("nan")
+
+
+def _paired(arm: list[dict], base: list[dict]) -> tuple[list[dict], list[dict]]:
+    key = lambda e: (e["seed"], e["rotation"], e["object"])  # noqa: E731
+    b = {key(e): e for e in base}
+    common = [e for e in arm if key(e) in b]
+    return common, [b[key(e)] for e in common]
+
+
+def arm_summary(eps: list[dict], base: list[dict], cpu_s: float, max_steps: int, target: float) -> dict:
+    pa, pb = _paired(eps, base)
+    acc_curve = curve(eps, max_steps)
+    ends = {}
     for e in eps:
-        results[e["result"]] = results.get(e["result"], 0) + 1
+        ends[e["result"]] = ends.get(e["result"], 0) + 1
+    terminal = [e["matching_steps"] for e in eps if e["result"] in ("correct", "confused")]
+    rot = [e["rotation_error_deg"] for e in eps if e["correct"] and e["rotation_error_deg"] is not None]
+    seeds = sorted({e["seed"] for e in eps})
     return {
-        "accuracy": m, "ci95": [lo, hi], "accuracy_per_seed": per_seed, "correct_results": list(correct),
-        "results": results, "matching_steps": float(np.mean(steps)), "monty_steps": float(np.mean([e["monty_steps"] for e in eps])),
-        "eval_wall_s": float(np.sum(v["wall_s"])), "eval_wall_s_per_seed": v["wall_s"],
-        "accuracy_vs_matching_steps": curve(eps, max(steps) if steps else 0),
-        "eval_stats": v["eval_stats"], "episodes": eps,
+        "accuracy": _accuracy(eps), "episodes": len(eps),
+        "accuracy_per_seed": {str(s): _accuracy([e for e in eps if e["seed"] == s]) for s in seeds},
+        "paired_vs_stock": {**mcnemar([e["correct"] for e in pa], [e["correct"] for e in pb]), "episodes": len(pa),
+                            "difference": _accuracy(pa) - _accuracy(pb),
+                            "difference_ci95_objects": bootstrap(pa, pb, lambda x, y: _accuracy(x) - _accuracy(y))},
+        "rotation_error_deg": {"median": float(np.median(rot)) if rot else None,
+                               "mean": float(np.mean(rot)) if rot else None, "episodes": len(rot)},
+        "matching_steps": float(np.mean([e["matching_steps"] for e in eps])),
+        "monty_steps": float(np.mean([e["monty_steps"] for e in eps])),
+        "steps_to_terminal": {"mean": float(np.mean(terminal)) if terminal else None,
+                              "fraction_terminal": len(terminal) / len(eps)},
+        "cpu_s_per_episode": cpu_s / len(eps),
+        "goal_states": {"attempted": sum(e["goals_attempted"] for e in eps),
+                        "achieved": sum(e.get("goals_achieved", 0) for e in eps)},
+        "results": dict(sorted(ends.items())),
+        "accuracy_vs_matching_steps": acc_curve,
+        "steps_to_stock_at_contacts": steps_to(acc_curve, target),
+        "steps_to_stock_at_contacts_ci95_objects": bootstrap(
+            eps, base, lambda x, y: steps_to(curve(x, max_steps), curve(y, max_steps)[CONTACTS])),
     }
 
 
-def against(result: dict, baseline: str = "stock", contacts: int = 8) -> dict:
-    """Each arm against ``baseline``: paired per-seed accuracy difference (mean, 95 % CI) and the
-    paper's H1 reading, the first matching step at which the arm's accuracy reaches the baseline's
-    accuracy after ``contacts`` matching steps (``None``: never within the episodes)."""
-    arms = result["arms"]
-    if baseline not in arms:
-        return {}
-    base = arms[baseline]
-    curve_b = base["accuracy_vs_matching_steps"]
-    target = curve_b[min(contacts, len(curve_b) - 1)]
-    out = {"baseline": baseline, "contacts": contacts, "baseline_accuracy_at_contacts": target, "arms": {}}
-    for name, a in arms.items():
-        diff = np.subtract(a["accuracy_per_seed"], base["accuracy_per_seed"])
-        m, lo, hi = mean_ci(diff)
-        reach = next((k for k, acc in enumerate(a["accuracy_vs_matching_steps"]) if acc >= target - 1e-12), None)
-        out["arms"][name] = {"difference": m, "difference_ci95": [lo, hi], "steps_to_baseline_at_contacts": reach}
-    return out
+def summarise(spec: dict, todo: list[dict], records: dict[str, dict | None]) -> dict:
+    """The protocol's result from the tasks' records; a task without a record (not run yet) is left out, and
+    ``complete`` says whether any was."""
+    from rankorder.monty.run import ARMS
+
+    groups: dict[tuple[str, str], list[dict]] = {}
+    cpu: dict[tuple[str, str], float] = {}
+    training = {}
+    for t in todo:
+        r = records.get(t["dir"])
+        if r is None:
+            continue
+        if t["kind"] == "train":
+            training[t["training"]] = {"cpu_s": r["cpu_s"], "wall_s": r["wall_s"],
+                                       "episodes": len(t["objects"]) * len(t["rotations"])}
+            continue
+        k = (t["group"], t["arm"])
+        groups.setdefault(k, []).extend(r["episodes"])
+        cpu[k] = cpu.get(k, 0.0) + r["cpu_s"]
+    max_steps = max((e["matching_steps"] for eps in groups.values() for e in eps), default=0)
+    base = groups.get(("protocol", "stock"), [])
+    target = curve(base, max_steps)[min(CONTACTS, max_steps)] if base else None
+    arms = {a: arm_summary(groups[("protocol", a)], base, cpu[("protocol", a)], max_steps, target)
+            for a in spec["arms"] if groups.get(("protocol", a)) and base}
+    sweep = []
+    for level in spec["noise_levels"]:
+        group = "protocol" if level == spec["noise_standard"] else f"noise{level}"
+        base0 = [e for e in groups.get((group, "stock"), []) if e["seed"] == 0]
+        row = {}
+        for a in spec["arms"]:
+            eps = [e for e in groups.get((group, a), []) if e["seed"] == 0]
+            if eps and base0:
+                pa, pb = _paired(eps, base0)
+                row[a] = {"accuracy": _accuracy(eps), "episodes": len(eps),
+                          "paired_vs_stock": mcnemar([e["correct"] for e in pa], [e["correct"] for e in pb])}
+        if row:
+            sweep.append({"location_noise_m": level, "seed": 0, "arms": row})
+    pose = groups.get(("training_pose", "stock"), [])
+    return {
+        "protocol": "10distinctobj", "complete": all(records.get(t["dir"]) is not None for t in todo),
+        "tasks": {"total": len(todo), "done": sum(records.get(t["dir"]) is not None for t in todo)},
+        "spec": spec, "objects": spec["objects"], "training": training,
+        "training_pose": {"stock": {"accuracy": _accuracy(pose), "episodes": len(pose)}} if pose else {},
+        "contacts": CONTACTS, "stock_accuracy_at_contacts": target,
+        "arms": arms, "changes": {a: {"parent": ARMS[a].parent, "change": ARMS[a].change} for a in spec["arms"]},
+        "noise_sweep": sweep,
+        "episodes": {f"{g}/{a}": [{k: v for k, v in e.items() if k != "mlh"} for e in eps]
+                     for (g, a), eps in sorted(groups.items())},
+    }
 
 
 def _pct(x):
     return "n/a" if x is None else f"{100 * x:.1f}"
 
 
+def _ci(pair):
+    lo, hi = pair
+    return "n/a" if lo is None else f"[{100 * lo:+.1f}, {100 * hi:+.1f}]"
+
+
 def table(result: dict) -> str:
-    rows = ["| arm | accuracy % | 95 % CI (seeds) | per seed % | matching steps | Monty steps | eval wall s |",
-            "|---|---|---|---|---|---|---|"]
+    s = result["spec"]
+    rows = [f"{len(result['objects'])} objects ({', '.join(result['objects'])}); training: {s['train_rotations']} of "
+            f"Monty's rotations, {s['exploration_steps']} exploration steps per episode, no noise; evaluation: "
+            f"{s['eval_rotations']} random rotations x {s['seeds']} seed(s), Monty's standard noise, at most "
+            f"{s['max_eval_steps']} matching steps.", ""]
+    pose = result["training_pose"].get("stock")
+    if pose:
+        rows += [f"Training-pose check (stock at the training rotations, no noise): {_pct(pose['accuracy'])} % of "
+                 f"{pose['episodes']} episodes (floor 90 %).", ""]
+    rows += ["| arm | change on its parent | accuracy % | episodes | - stock (points) | 95 % CI, objects | "
+             "McNemar p (arm-only / stock-only) | rotation error deg (median) | matching steps | "
+             "steps to terminal (share) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name, a in result["arms"].items():
-        lo, hi = a["ci95"]
-        ci = "n/a (1 seed)" if lo is None else f"[{_pct(lo)}, {_pct(hi)}]"
-        rows.append(f"| {name} | {_pct(a['accuracy'])} | {ci} | {', '.join(_pct(x) for x in a['accuracy_per_seed'])} | "
-                    f"{a['matching_steps']:.1f} | {a['monty_steps']:.1f} | {a['eval_wall_s']:.0f} |")
-    n_ep = len(result["objects"]) * len(result["eval_rotations"])
-    rows.append("")
-    rows.append(f"{len(result['objects'])} objects ({', '.join(result['objects'])}), "
-                f"{len(result['train_rotations'])} training rotations, {len(result['eval_rotations'])} evaluation "
-                f"rotations, {result['seeds']} seed(s): {n_ep} evaluation episodes per arm and seed; "
-                f"{result['exploration_steps']} exploration steps per training episode, at most "
-                f"{result['max_eval_steps']} Monty steps per evaluation episode. Training wall s: "
-                + ", ".join(f"{k} {sum(v):.0f}" for k, v in result["training_wall_s"].items()) + ".")
-    vs = result.get("against") or {}
-    if vs:
-        rows += ["", f"| arm | accuracy - {vs['baseline']} (points, paired over seeds) | 95 % CI | "
-                 f"matching steps to {vs['baseline']}'s accuracy after {vs['contacts']} "
-                 f"({_pct(vs['baseline_accuracy_at_contacts'])} %) | episode ends (Monty's primary_performance) |",
-                 "|---|---|---|---|---|"]
-        for name, d in vs["arms"].items():
-            lo, hi = d["difference_ci95"]
-            ci = "n/a" if lo is None else f"[{100 * lo:+.1f}, {100 * hi:+.1f}]"
-            reach = "never" if d["steps_to_baseline_at_contacts"] is None else str(d["steps_to_baseline_at_contacts"])
-            ends = ", ".join(f"{k} {v}" for k, v in sorted(result["arms"][name]["results"].items()))
-            rows.append(f"| {name} | {100 * d['difference']:+.1f} | {ci} | {reach} | {ends} |")
+        ch = result["changes"][name]
+        change = "-" if ch["parent"] is None else f"{ch['parent']} + {ch['change']}"
+        pv = a["paired_vs_stock"]
+        rot = a["rotation_error_deg"]["median"]
+        term = a["steps_to_terminal"]
+        term_mean = "n/a" if term["mean"] is None else f"{term['mean']:.1f}"
+        rows.append(f"| {name} | {change} | {_pct(a['accuracy'])} | {a['episodes']} | {100 * pv['difference']:+.1f} | "
+                    f"{_ci(pv['difference_ci95_objects'])} | {pv['p']:.3g} ({pv['arm_only']} / {pv['stock_only']}) | "
+                    f"{'n/a' if rot is None else f'{rot:.1f}'} | {a['matching_steps']:.1f} | "
+                    f"{term_mean} ({100 * term['fraction_terminal']:.0f} %) |")
+    if not result["arms"]:
+        return "\n".join(rows + ["No evaluation has finished yet."]) + "\n"
+    rows += ["", f"| arm | matching steps to stock's accuracy after {result['contacts']} "
+             f"({_pct(result['stock_accuracy_at_contacts'])} %) | 95 % CI, objects |", "|---|---|---|"]
+    for name, a in result["arms"].items():
+        lo, hi = a["steps_to_stock_at_contacts_ci95_objects"]
+        reach = a["steps_to_stock_at_contacts"]
+        rows.append(f"| {name} | {'never' if reach is None else reach} | "
+                    f"{'n/a' if lo is None else f'[{lo:.0f}, {hi:.0f}]'} |")
+    names = list(result["arms"])
+    rows += ["", "| location noise (m, seed 0) | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    for level in result["noise_sweep"]:
+        cells = [level["arms"].get(n) for n in names]
+        rows.append(f"| {level['location_noise_m']} | " + " | ".join(
+            "not run" if c is None else f"{_pct(c['accuracy'])} (p {c['paired_vs_stock']['p']:.2g})" for c in cells) + " |")
+    return "\n".join(rows) + "\n"
+
+
+def cost_table(result: dict) -> str:
+    """CPU per evaluation episode of every arm against stock's (the set-up of each chunk included), and training."""
+    rows = ["| arm | CPU s per episode | / stock |", "|---|---|---|"]
+    stock = result["arms"]["stock"]["cpu_s_per_episode"] if "stock" in result["arms"] else float("nan")
+    rows += [f"| {n} | {a['cpu_s_per_episode']:.1f} | {a['cpu_s_per_episode'] / stock:.2f} |"
+             for n, a in result["arms"].items()]
+    rows += ["", "Training CPU s: " + ", ".join(f"{k} {v['cpu_s']:.0f} ({v['episodes']} episodes)"
+                                                  for k, v in result["training"].items()) + "."]
     return "\n".join(rows) + "\n"
 
 
@@ -111,25 +233,55 @@ def figure(result: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    names = list(result["arms"])
-    for name in names:
-        a = result["arms"][name]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    for name, a in result["arms"].items():
         c = a["accuracy_vs_matching_steps"]
         ax1.plot(range(len(c)), c, label=name)
     ax1.axhline(1 / len(result["objects"]), color="grey", ls=":", label="chance")
+    ax1.axvline(result["contacts"], color="grey", ls="--", lw=0.8)
     ax1.set_xlabel("matching steps")
     ax1.set_ylabel("accuracy (most likely object)")
     ax1.set_ylim(0, 1.02)
     ax1.legend(fontsize=8)
-    acc = [result["arms"][n]["accuracy"] for n in names]
-    err = [[0 if result["arms"][n]["ci95"][0] is None else acc[i] - result["arms"][n]["ci95"][0] for i, n in enumerate(names)],
-           [0 if result["arms"][n]["ci95"][1] is None else result["arms"][n]["ci95"][1] - acc[i] for i, n in enumerate(names)]]
-    ax2.bar(names, acc, yerr=err, capsize=4, color="tab:blue")
-    ax2.set_ylabel("accuracy at episode end (95 % CI over seeds)")
+    for name in result["arms"]:
+        pts = [(lv["location_noise_m"] * 1000, lv["arms"][name]["accuracy"]) for lv in result["noise_sweep"]
+               if name in lv["arms"]]
+        ax2.plot([x for x, _ in pts], [y for _, y in pts], marker="o", label=name)
+    ax2.set_xlabel("location noise (mm), seed 0")
+    ax2.set_ylabel("accuracy at episode end")
     ax2.set_ylim(0, 1.02)
-    ax2.tick_params(axis="x", labelsize=8)
-    fig.suptitle(f"Monty, {len(result['objects'])} pybullet_data objects, {result['seeds']} seed(s)")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"Monty's 10distinctobj protocol on {len(result['objects'])} objects")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def model_table(model: dict) -> str:
+    """The packet model's neurons (silent share in stored nodes), lambdas and self-identification."""
+    if not model or "silent_fraction" not in model:
+        return "No packet model.\n"
+    rows = ["| neuron | " + " | ".join(model["silent_fraction"]) + " |", "|---" * (len(model["silent_fraction"]) + 1) + "|",
+            "| silent in stored nodes % | " + " | ".join(f"{100 * v:.0f}" for v in model["silent_fraction"].values())
+            + " |", "", f"{model['stored_nodes']} stored nodes over {len(model['objects'])} objects.", ""]
+    if "lambdas" in model:
+        rows += ["| object | learned lambda | lambda updates | STDP weight norm |", "|---|---|---|---|"]
+        rows += [f"| {o} | {model['lambdas'][o]:.3f} | {model['lambda_updates'][o]} | {model['weight_norms'][o]:.3f} |"
+                 for o in model["objects"]]
+    si = model.get("self_identification")
+    if si:
+        top = max(si["raw_winner_share"], key=si["raw_winner_share"].get)
+        rows += ["", f"Self-identification of {si['sequences']} training sequences (chance {100 * si['chance']:.0f} %): "
+                 f"normalised {100 * si['normalised']:.1f} %, raw sums {100 * si['raw']:.1f} % (raw sums hand "
+                 f"{100 * si['raw_winner_share'][top]:.0f} % of all sequences to {top})."]
+    return "\n".join(rows) + "\n"
+
+
+BEGIN, END = "<!-- protocol tables: generated from benchmarks/results/monty/protocol.json -->", "<!-- end of protocol tables -->"
+
+
+def markdown(result: dict) -> str:
+    """docs/monty.md's generated block: the protocol table, the cost table and the packet model."""
+    state = "complete" if result["complete"] else f"partial: {result['tasks']['done']} of {result['tasks']['total']} tasks"
+    return "\n".join([BEGIN, "", f"Run {state}.", "", table(result), "Cost:", "", cost_table(result) if result["arms"] else "",
+                      "The packet model (`train-packet`):", "", model_table(result.get("packet_model", {})), END])

@@ -17,8 +17,10 @@ rankorder:
   seed: 0
   exploration_steps: 60
   max_eval_steps: 100
-  # matching steps before any terminal condition is checked (Monty default: 20)
-  min_eval_steps: 5
+  # Monty steps per evaluation episode: ten per matching step, as Monty's t1000_e500_tot5000
+  max_total_steps: ???
+  # matching steps before any terminal condition is checked (Monty's constants.min_eval_steps)
+  min_eval_steps: ${constants.min_eval_steps}
   output_dir: ???
   model_path: ""
   epochs: ???

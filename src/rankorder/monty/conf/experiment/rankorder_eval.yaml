@@ -1,6 +1,7 @@
 # @package _global_
-# Object recognition (tbp.monty's tutorial surf_agent_2obj_eval_mujoco) of a
-# model trained by rankorder_train, with the arm's sensor and learning module.
+# Object recognition as tbp.monty's randrot_noise_10distinctobj_surf_agent_mujoco
+# (its motor system, learning module, noise and termination), of a model
+# trained by rankorder_train, with the arm's sensor and learning module.
 defaults:
   - /monty: evidencegraph_exp1000_emin_t3
   - /monty/motor_system_config: surface_curvature_informed_goal1
@@ -43,7 +44,7 @@ experiment:
       _target_: tbp.monty.experiment.recognition_policy.ObjectRecognition
       max_train_steps: ${rankorder.exploration_steps}
       max_eval_steps: ${rankorder.max_eval_steps}
-      max_total_steps: ${rankorder.max_eval_steps}
+      max_total_steps: ${rankorder.max_total_steps}
     logging:
       python_log_level: WARNING
       python_log_to_stderr: false

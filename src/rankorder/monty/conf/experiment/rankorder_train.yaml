@@ -1,9 +1,10 @@
 # @package _global_
-# Supervised pretraining (tbp.monty's tutorial surf_agent_2obj_train_mujoco),
-# with the arm's sensor and learning module, on rankorder's meshes.
+# Supervised pretraining as tbp.monty's only_surf_agent_training_10obj_mujoco
+# (its motor system and step limits, no sensor noise), with the arm's sensor
+# and learning module instead of its displacement LM, on rankorder's meshes.
 defaults:
   - /monty: evidencegraph_exp1000_emin_t3
-  - /monty/motor_system_config: surface_curvature_informed_5_goal0
+  - /monty/motor_system_config: surface_curvature_informed_goal0
   - /monty/learning_module: rankorder_stock
   - /monty/sensor_module: rankorder_stock
   - /monty/connectivity: 1lm_1sm

@@ -1,7 +1,0 @@
-# @package experiment.config.monty_config.learning_modules
-# rankorder_sensed with the displacement rule "both" (rankorder.monty.learning).
-defaults:
-  - rankorder_sensed
-  - _self_
-learning_module_0:
-  displacement: both
