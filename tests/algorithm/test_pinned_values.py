@@ -46,3 +46,17 @@ def test_latency_raster_puts_the_encoder_example_on_rounded_steps():
     raster = latency_raster(LatencyInput("c", 4), x[None, None], 0.001)
     on = {int(i): int(k) for k, i in np.argwhere(raster[0])}
     assert on == {1: 0, 3: 3, 0: 7}
+
+
+def test_normalised_weights_divide_each_object_by_its_frobenius_norm():
+    from rankorder.algorithm.scoring import alignment, normalised_weights
+
+    w = np.array([[[3.0, 4.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], [[0.0, 30.0], [0.0, 40.0]]])
+    n = normalised_weights(w)
+    assert np.allclose(n[0], [[0.6, 0.8], [0.0, 0.0]]) and np.all(n[1] == 0)  # an empty model stays empty
+    assert np.allclose(n[2], [[0.0, 0.6], [0.0, 0.8]])
+    # the same transition pattern at ten times the mass scores the same once normalised
+    prev, cur = np.array([0.0, np.nan]), np.array([np.nan, 0.001])
+    raw = alignment(prev, cur, np.stack([w[0], 10 * w[0]]))
+    assert raw[1] == 10 * raw[0] and np.allclose(alignment(prev, cur, normalised_weights(np.stack([w[0], 10 * w[0]]))),
+                                                 [0.8, 0.8])

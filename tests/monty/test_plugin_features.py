@@ -19,6 +19,20 @@ def test_activations_lie_in_unit_interval_and_are_pose_invariant():
         assert np.allclose(x[4:6], y[4:6])
 
 
+def test_brightness_does_not_reach_the_packet_and_grey_leaves_colour_silent():
+    rng = np.random.default_rng(4)
+    colour = [F.NEURONS.index(n) for n in ("red", "green", "blue")]
+    for _ in range(50):
+        pc = rng.normal(0, 80, 2)
+        pc_log = np.sign(pc) * np.log(1 + np.abs(pc))
+        h, s = rng.uniform(0, 1, 2)
+        lit, shaded = F.patch_vector(pc, pc_log, [h, s, 0.9]), F.patch_vector(pc, pc_log, [h, s, 0.2])
+        assert np.array_equal(lit, shaded)  # Monty's light is fixed in the world: value is left out
+        assert np.all(F.patch_vector(pc, pc_log, [h, 0.0, 0.7])[colour] == 0)
+    red = F.patch_vector([0.0, 0.0], [0.0, 0.0], [0.0, 1.0, 0.5])
+    assert red[F.NEURONS.index("red")] == 1.0 and red[F.NEURONS.index("green")] == 0.0
+
+
 def test_convex_and_concave_are_different_neurons():
     convex = F.patch_vector([50.0, 40.0], [3.9, 3.7], [0, 0, 0.5])
     concave = F.patch_vector([-50.0, -40.0], [-3.9, -3.7], [0, 0, 0.5])
@@ -27,7 +41,7 @@ def test_convex_and_concave_are_different_neurons():
 
 
 def test_packet_is_the_papers_encoder_with_silent_neurons_last():
-    x = np.array([0.9, 0.05, 0.3, 0.7, 0.0, 0.5, 0.2, 0.11])
+    x = np.array([0.9, 0.05, 0.3, 0.7, 0.0, 0.5, 0.2, 0.11, 0.0])
     times = F.packet(x)
     ref = SpikeEncoder(0.010, 0.1).encode(x)
     for i, t in ref.items():

@@ -1,4 +1,4 @@
-"""RankOrderLM: STDP in _update_memory, causal-alignment evidence, lambda as past/present weight, state_dict."""
+"""RankOrderLM: STDP and lambda learned in training, normalised alignment evidence, the leak, the latency rule."""
 
 import io
 
@@ -8,11 +8,11 @@ import torch
 from tbp.monty.frameworks.models.evidence_matching.learning_module import EvidenceGraphLM
 
 from rankorder.algorithm import alignment, learn_weights
-from rankorder.plasticity import STDP
-from rankorder.algorithm.scoring import log_likelihood
+from rankorder.algorithm.scoring import log_likelihood, normalised_weights
 from rankorder.errors import RankorderError
 from rankorder.monty import features as F
 from rankorder.monty.learning import RankOrderLM
+from rankorder.plasticity import STDP
 
 N = len(F.NEURONS)
 
@@ -25,104 +25,135 @@ def make_lm(**kw):
 class FakeBuffer:
     """What _update_memory reads from Monty's buffer at the end of a training episode."""
 
-    def __init__(self, times, steps, locations):
-        self.times, self.steps, self.locations = times, steps, locations
+    def __init__(self, times):
+        self.times = times
         self.stats = {"detected_location_rel_body": None, "detected_location_on_model": None}
 
     def get_all_features_on_object(self):
-        return {"patch": {"rank_times": self.times, "packet_step": self.steps}}
+        return {"patch": {"rank_times": self.times}}
 
     def get_all_locations_on_object(self):
-        return self.locations
+        return np.zeros((len(self.times), 3))
 
     def get_infos_for_graph_update(self):
-        return {"locations": self.locations, "features": self.get_all_features_on_object()}
+        return {"locations": self.get_all_locations_on_object(), "features": self.get_all_features_on_object()}
 
 
-def packets(rng, k):
-    return np.stack([F.packet(rng.uniform(0, 1, N)) for _ in range(k)])
+def sequence(rng, order, k, jitter=0.2):
+    """``k`` packets cycling through the activation patterns of ``order`` (an object's traversal), with noise."""
+    return np.stack([F.packet(np.clip(order[i % len(order)] + rng.normal(0, jitter, N), 0, 1)) for i in range(k)])
 
 
-def test_update_memory_adds_the_episodes_stdp_weights_to_the_labelled_object(monkeypatch):
-    rng = np.random.default_rng(1)
-    lm = make_lm()
-    stored = []
-    monkeypatch.setattr(lm.graph_memory, "update_memory", lambda **kw: stored.append(kw["graph_id"]))
-    expected = np.zeros((N, N))
-    for episode in range(3):
-        times = packets(rng, 6)
-        locs = np.cumsum(rng.normal(0, 0.003, (6, 3)), axis=0)
-        steps = np.array([1.0, 3, 4, 7, 9, 10])
-        lm.buffer = FakeBuffer(times, steps, locs)
-        lm.detected_object, lm.detected_rotation_r = "mug", None
+def two_objects(rng):
+    """Two traversals sharing two of their transitions; ``large`` has 40 packets an episode, ``small`` 6."""
+    a = [rng.uniform(0, 1, N) for _ in range(4)]
+    return {"small": (a[:3], 6), "large": (a, 40)}
+
+
+def train(lm, monkeypatch, episodes):
+    monkeypatch.setattr(lm.graph_memory, "update_memory", lambda **kw: None)
+    for label, times in episodes:
+        lm.buffer = FakeBuffer(times)
+        lm.detected_object, lm.detected_rotation_r = label, None
         lm._update_memory()
-        expected = learn_weights(F.silent_as_nan(times)[None], STDP(), expected)
-    assert stored == ["mug"] * 3  # Monty's own graph update still runs
-    assert np.allclose(lm.stdp_weights["mug"], expected)
-    assert lm.velocity > 0
 
 
-def test_alignment_evidence_favours_the_object_whose_transitions_were_seen():
+def identify(weights: dict, seq: np.ndarray) -> str:
+    names = sorted(weights)
+    w = np.stack([weights[n] for n in names])
+    ll = sum(log_likelihood(alignment(p, c, w)) for p, c in zip(seq[:-1], seq[1:]))
+    return names[int(np.argmax(ll))]
+
+
+def test_training_learns_stdp_and_lambda_which_survive_save_and_load_and_identify_each_object(monkeypatch):
     rng = np.random.default_rng(2)
-    lm = make_lm()
-    seq = packets(rng, 2)
-    lm.stdp_weights = {"duck": learn_weights(F.silent_as_nan(seq)[None]),
-                       "mug": learn_weights(F.silent_as_nan(seq[::-1])[None])}
-    lm.get_all_known_object_ids = lambda: ["mug", "duck"]
-    lm._score_packet(F.silent_as_nan(seq[0]))
-    assert lm.bonus == {}  # one packet: nothing to pair yet
-    lm._score_packet(F.silent_as_nan(seq[1]))
-    ll = log_likelihood(alignment(F.silent_as_nan(seq[0]), F.silent_as_nan(seq[1]),
-                                  np.stack([lm.stdp_weights["duck"], lm.stdp_weights["mug"]])))
-    assert lm.objects == ["duck", "mug"]
-    assert np.isclose(lm.bonus["duck"], np.exp(ll[0])) and lm.bonus["duck"] > lm.bonus["mug"]
-    assert lm.accumulator.best_hypothesis == 0
-    # the best hypothesis's lambda moved by alpha * (0.5 - prediction error)
-    assert np.isclose(lm.lambda_for("duck"), 0.5 + 0.001 * (0.5 - (1 - np.exp(ll[0]))))
-    assert lm.lambda_for("mug") == 0.5
+    objects = two_objects(rng)
+    episodes = [(label, F.silent_as_nan(sequence(rng, order, k, jitter=0.1))) for _ in range(10)
+                for label, (order, k) in objects.items()]
+    lm = make_lm(stdp_evidence=True, leak=True)
+    train(lm, monkeypatch, episodes)
+    for label in objects:  # STDP: the sum of every episode's learn_weights
+        want = np.zeros((N, N))
+        for lab, t in episodes:
+            if lab == label:
+                want = learn_weights(t[None], STDP(), want)
+        assert np.allclose(lm.stdp_weights[label], want)
+    # lambda moved from its initial value, by the paper's rule at a rate that can move it
+    assert all(abs(lm.lambdas[o] - 0.5) > 0.02 for o in objects)
+    assert len(lm.lambda_history["large"]) == sum(len(t) - 1 for lab, t in episodes if lab == "large")
+    buf = io.BytesIO()
+    torch.save(lm.state_dict(), buf)
+    buf.seek(0)
+    other = make_lm(stdp_evidence=True, leak=True)
+    other.load_state_dict(torch.load(buf, weights_only=False))
+    assert other.lambdas == lm.lambdas and other.lambda_for("small") == lm.lambdas["small"]
+    for o in objects:
+        assert np.array_equal(other.stdp_weights[o], lm.stdp_weights[o])
+        assert len(other.sequences[o]) == 10
+    # each object is identified from its own training sequences by normalised evidence (chance: 1/2) ...
+    names = sorted(objects)
+    normalised = dict(zip(names, normalised_weights(np.stack([other.stdp_weights[o] for o in names]))))
+    for o in objects:
+        assert np.mean([identify(normalised, t) == o for t in other.sequences[o]]) >= 0.9
+    # ... while raw sums hand the short object's sequences to the object with the larger weights
+    assert np.mean([identify(other.stdp_weights, t) == "small" for t in other.sequences["small"]]) <= 0.5
 
 
-def test_lambda_is_monty_past_weight_and_one_minus_lambda_its_present_weight(monkeypatch):
-    lm = make_lm(initial_lambda=0.3)
+def test_alignment_bonus_is_the_normalised_likelihood_and_needs_its_switch(monkeypatch):
+    monkeypatch.setattr(EvidenceGraphLM, "_update_possible_matches", lambda self, ctx, query: None)
+    rng = np.random.default_rng(2)
+    seq = F.silent_as_nan(sequence(rng, [rng.uniform(0, 1, N) for _ in range(2)], 2, jitter=0))
+    weights = {"duck": learn_weights(seq[None]), "mug": 5 * learn_weights(seq[::-1][None])}
+    ll = log_likelihood(alignment(seq[0], seq[1], normalised_weights(np.stack([weights["duck"], weights["mug"]]))))
+    for on in (True, False):
+        lm = make_lm(stdp_evidence=on)
+        lm.stdp_weights = weights
+        lm.get_all_known_object_ids = lambda: ["mug", "duck"]
+        for t in seq:
+            lm._update_possible_matches(None, [{"patch": {"rank_times": np.nan_to_num(t, nan=F.TAU_BASE),
+                                                          "packet_step": 1.0}}])
+        if on:  # the seen order wins although the other object's weights are five times larger
+            assert lm.bonus == pytest.approx({"duck": np.exp(ll[0]), "mug": np.exp(ll[1])})
+            assert lm.bonus["duck"] > lm.bonus["mug"]
+        else:
+            assert lm.bonus == {}
+
+
+def test_leak_sets_lambda_as_past_weight_only_when_switched_on(monkeypatch):
     seen = {}
 
     def stock_update(self, features, displacement, graph_id):
         seen[graph_id] = (self._displacer.past_weight, self._displacer.present_weight)
 
     monkeypatch.setattr(EvidenceGraphLM, "_update_evidence", stock_update)
-    lm.get_all_known_object_ids = lambda: ["a", "b"]
-    lm._score_packet(np.full(N, np.nan))
-    lm.accumulator.lambdas[:] = [0.8, 0.25]
-    lm._update_evidence({}, None, "a")
-    lm._update_evidence({}, None, "b")
-    lm._update_evidence({}, None, "unknown")
+    lm = make_lm(leak=True, initial_lambda=0.3)
+    lm.lambdas = {"a": 0.8, "b": 0.25}
+    for g in ("a", "b", "unknown"):
+        lm._update_evidence({}, None, g)
     assert seen == {"a": (0.8, pytest.approx(0.2)), "b": (0.25, 0.75), "unknown": (0.3, 0.7)}
+    seen.clear()
+    lm = make_lm(leak=False)
+    lm.lambdas = {"a": 0.8}
+    lm._update_evidence({}, None, "a")
+    assert seen == {"a": (1, 1)}  # Monty's own weights
 
 
-def test_latency_displacement_replaces_or_joins_the_sensed_one():
-    d = np.array([0.003, 0.004, 0.0])
-    for mode, want in (("sensed", d), ("latency", d / 0.005 * 0.002), ("both", (d + d / 0.005 * 0.002) / 2)):
-        lm = make_lm(displacement=mode)
-        lm.path_length, lm.path_steps = 0.02, 10.0  # 2 mm per sensor step
-        assert np.allclose(lm._rewrite_displacement(d), want)
-        assert lm._rewrite_displacement(None) is None
+def test_latency_rule_decodes_length_from_onset_gaps_keeps_jumps_and_decides_once_per_step():
+    lm = make_lm(displacement="latency", jump_factor=3.0)
+    d = np.array([0.003, 0.004, 0.0])   # 5 mm
+    lm.onsets = [1.0]
+    assert np.array_equal(lm._rewrite_displacement(d), d)  # no gap yet
+    lm.onsets = [1.0, 2.0]
+    assert np.allclose(lm._rewrite_displacement(d), d)     # no speed estimate yet: sensed, and it is learned
+    assert lm._speed() == pytest.approx(0.005)
+    lm.onsets.append(4.0)                                  # a gap of 2 steps at 5 mm per step: 10 mm
+    short = np.array([0.0, 0.002, 0.0])
+    assert np.allclose(lm._rewrite_displacement(short), [0.0, 0.010, 0.0])
+    assert np.allclose(lm._rewrite_displacement(short), [0.0, 0.010, 0.0])  # a second object, same step
+    assert lm.path_steps == 3.0 and lm.path_length == pytest.approx(0.007)
+    lm.onsets.append(5.0)
+    jump = np.array([0.05, 0.0, 0.0])                      # 50 mm > 3 x the decoded length
+    assert np.array_equal(lm._rewrite_displacement(jump), jump) and lm.jumps == 1
+    assert make_lm(displacement="sensed")._rewrite_displacement(d) is d
     with pytest.raises(RankorderError, match="displacement"):
         make_lm(displacement="teleport")
-
-
-def test_state_dict_round_trips_through_torch_save():
-    rng = np.random.default_rng(3)
-    lm = make_lm()
-    lm.learn_packets("mug", F.silent_as_nan(packets(rng, 5)))
-    lm.learn_packets("duck", F.silent_as_nan(packets(rng, 4)))
-    lm.path_length, lm.path_steps = 0.5, 100.0
-    buf = io.BytesIO()
-    torch.save(lm.state_dict(), buf)
-    buf.seek(0)
-    other = make_lm()
-    other.load_state_dict(torch.load(buf, weights_only=False))
-    assert set(other.stdp_weights) == {"mug", "duck"}
-    for k in other.stdp_weights:
-        assert np.array_equal(other.stdp_weights[k], lm.stdp_weights[k])
-    assert other.velocity == lm.velocity == 0.005
-    assert other.state_dict()["rankorder"]["path_steps"] == 100.0
