@@ -17,7 +17,7 @@ EXPECTED = {
                          f"{LM}.feature_weights.patch.principal_curvatures_log", f"{LM}.feature_weights.patch.rank_times"}),
     "packet-stdp": ("packet", {f"{LM}._target_", f"{LM}.stdp_evidence"}),
     "packet-stdp-lambda": ("packet-stdp", {f"{LM}.leak"}),
-    "latency": ("stock", {f"{SM}._target_", f"{LM}._target_", f"{LM}.displacement"}),
+    "latency": ("stock", {f"{LM}._target_", f"{LM}.displacement"}),
     "all": ("packet-stdp-lambda", {f"{LM}.displacement"}),
 }
 

@@ -138,22 +138,23 @@ def test_leak_sets_lambda_as_past_weight_only_when_switched_on(monkeypatch):
     assert seen == {"a": (1, 1)}  # Monty's own weights
 
 
-def test_latency_rule_decodes_length_from_onset_gaps_keeps_jumps_and_decides_once_per_step():
+def test_latency_rule_decodes_length_from_step_timing_keeps_jumps_and_decides_once_per_step():
     lm = make_lm(displacement="latency", jump_factor=3.0)
     d = np.array([0.003, 0.004, 0.0])   # 5 mm
-    lm.onsets = [1.0]
-    assert np.array_equal(lm._rewrite_displacement(d), d)  # no gap yet
-    lm.onsets = [1.0, 2.0]
+    lm.step = 1
     assert np.allclose(lm._rewrite_displacement(d), d)     # no speed estimate yet: sensed, and it is learned
     assert lm._speed() == pytest.approx(0.005)
-    lm.onsets.append(4.0)                                  # a gap of 2 steps at 5 mm per step: 10 mm
+    lm.step = 3                                            # two steps since: 2 x 5 mm
     short = np.array([0.0, 0.002, 0.0])
     assert np.allclose(lm._rewrite_displacement(short), [0.0, 0.010, 0.0])
     assert np.allclose(lm._rewrite_displacement(short), [0.0, 0.010, 0.0])  # a second object, same step
     assert lm.path_steps == 3.0 and lm.path_length == pytest.approx(0.007)
-    lm.onsets.append(5.0)
+    lm.step = 4
     jump = np.array([0.05, 0.0, 0.0])                      # 50 mm > 3 x the decoded length
     assert np.array_equal(lm._rewrite_displacement(jump), jump) and lm.jumps == 1
+    assert lm.path_steps == 3.0                            # a jump does not enter the speed
+    lm.step = 5
+    assert np.allclose(lm._rewrite_displacement(d), d / 0.005 * 0.007 / 3)
     assert make_lm(displacement="sensed")._rewrite_displacement(d) is d
     with pytest.raises(RankorderError, match="displacement"):
         make_lm(displacement="teleport")

@@ -14,11 +14,13 @@ so an arm differs from the one it builds on by exactly one switch:
   ``present_weight`` ``1 - lambda_c`` (Monty's ``evidence*past + new*present`` is
   then the paper's leaky average); off, they are Monty's 1 and 1;
 - ``displacement``: ``sensed`` keeps Monty's; ``latency`` replaces the length of
-  each displacement by the :class:`~rankorder.algorithm.LatencyDecoder`'s
-  ``v * delta_t``, with ``delta_t`` the packets' onset gap in sensor steps and
-  ``v`` the uniform speed estimated from the episode's earlier steps, along
-  the sensed direction; a hypothesis-testing jump (a sensed step longer than
-  ``jump_factor`` times the decoded one) keeps its sensed displacement.
+  every displacement Monty applies to the hypotheses (feature steps and
+  location-only steps alike) by the :class:`~rankorder.algorithm.LatencyDecoder`'s
+  ``v * delta_t``, with ``delta_t`` the steps since the previous displacement
+  (one, as the LM sees every step) and ``v`` the uniform speed estimated from
+  the episode's earlier steps, along the sensed direction; a
+  hypothesis-testing jump (a sensed step longer than ``jump_factor`` times the
+  decoded one) keeps its sensed displacement.
 
 Training is the same for every switch setting (``_update_memory``, the end of
 each supervised episode): Monty's graph update, then the episode's packet
@@ -33,6 +35,8 @@ model's state and loaded at evaluation, where lambda is held fixed.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 from tbp.monty.frameworks.models.evidence_matching.learning_module import EvidenceGraphLM
 
@@ -40,7 +44,7 @@ from rankorder.algorithm import AdaptiveEvidenceAccumulator, LatencyDecoder, ali
 from rankorder.algorithm.scoring import log_likelihood, normalised_weights
 from rankorder.errors import RankorderError
 from rankorder.monty.features import NEURONS, silent_as_nan
-from rankorder.monty.sensor import ONSET, PACKET
+from rankorder.monty.sensor import PACKET
 from rankorder.plasticity import STDP
 
 DISPLACEMENTS = ("sensed", "latency")
@@ -84,6 +88,7 @@ class RankOrderLM(EvidenceGraphLM):
         self.lambdas: dict[str, float] = {}
         self.lambda_history: dict[str, list[float]] = {}
         self.sequences: dict[str, list[np.ndarray]] = {}   # every training episode's packets, per object
+        self._lock = threading.Lock()
         self.hypotheses_updater = _DisplacementRewriter(self.hypotheses_updater, self._rewrite_displacement)
         self._displacer = getattr(self.hypotheses_updater, "_hypotheses_displacer", None)
         if leak and (self._displacer is None or not hasattr(self._displacer, "past_weight")):
@@ -94,7 +99,7 @@ class RankOrderLM(EvidenceGraphLM):
     def _reset_episode(self) -> None:
         self.previous_packet: np.ndarray | None = None
         self.bonus: dict[str, float] = {}
-        self.onsets: list[float] = []
+        self.step, self.displaced_at = 0, 0
         self.path_length, self.path_steps = 0.0, 0.0
         self.jumps = 0
         self._decoded: tuple[int, np.ndarray] | None = None
@@ -142,19 +147,23 @@ class RankOrderLM(EvidenceGraphLM):
     def _speed(self) -> float:
         return self.path_length / self.path_steps if self.path_steps > 0 else 0.0
 
+    def matching_step(self, ctx, percepts) -> None:
+        self.step += 1   # every step Monty gives the LM, a location-only one included
+        super().matching_step(ctx, percepts)
+
     def _rewrite_displacement(self, d):
         """The latency rule on this step's displacement (``sensed``: unchanged), decided once per step
-        (Monty displaces every object's hypotheses with the same vector)."""
-        if d is None or self.displacement == "sensed" or len(self.onsets) < 2:
+        (Monty displaces every object's hypotheses with the same vector, one thread per object)."""
+        if d is None or self.displacement == "sensed":
             return d
-        if self._decoded is not None and self._decoded[0] == len(self.onsets):
+        with self._lock:
+            if self._decoded is None or self._decoded[0] != self.step:
+                self._decoded = (self.step, self._decode(np.asarray(d, dtype=float)))
             return self._decoded[1]
-        self._decoded = (len(self.onsets), self._decode(np.asarray(d, dtype=float)))
-        return self._decoded[1]
 
     def _decode(self, d: np.ndarray) -> np.ndarray:
         norm = float(np.linalg.norm(d))
-        gap = self.onsets[-1] - self.onsets[-2]
+        gap, self.displaced_at = self.step - self.displaced_at, self.step
         if norm == 0 or not gap > 0:
             return d
         v = self._speed()
@@ -169,8 +178,6 @@ class RankOrderLM(EvidenceGraphLM):
     def _update_possible_matches(self, ctx, query):
         self.bonus = {}
         msg = query[0].get(self.channel, {}) if query and query[0] else {}
-        if msg.get(ONSET) is not None:
-            self.onsets.append(float(msg[ONSET]))
         packet = msg.get(PACKET)
         if packet is not None and self.stdp_evidence:
             self._score_packet(silent_as_nan(np.asarray(packet, dtype=float)))

@@ -38,7 +38,7 @@ _PACKET_FEATURES = {
     f"{LM}.tolerances": {"patch": {"rank_times": f"${{np.array:{[0.0025] * N_NEURONS}}}"}},
     f"{LM}.feature_weights": {"patch": {"rank_times": f"${{np.ones:{N_NEURONS}}}", "pose_vectors": "${np.ones:3}"}},
 }
-_LATENCY = {f"{SM}._target_": PACKET_SM, f"{LM}._target_": PACKET_LM, f"{LM}.displacement": "latency"}
+_LATENCY = {f"{LM}._target_": PACKET_LM, f"{LM}.displacement": "latency"}
 
 ARMS: dict[str, Arm] = {
     "stock": Arm(None, "tbp.monty's CameraSM and EvidenceGraphLM as its benchmark configures them"),
@@ -47,8 +47,8 @@ ARMS: dict[str, Arm] = {
                        {f"{LM}._target_": PACKET_LM, f"{LM}.stdp_evidence": True}, "packet"),
     "packet-stdp-lambda": Arm("packet-stdp", "accumulation: the learned lambda leak replaces Monty's sum",
                               {f"{LM}.leak": True}, "packet"),
-    "latency": Arm("stock", "displacement: length decoded from packet timing (jumps kept)", _LATENCY, "stock"),
-    "all": Arm("packet-stdp-lambda", "displacement: length decoded from packet timing (jumps kept)",
+    "latency": Arm("stock", "displacement: length decoded from step timing (jumps kept)", _LATENCY, "stock"),
+    "all": Arm("packet-stdp-lambda", "displacement: length decoded from step timing (jumps kept)",
                {f"{LM}.displacement": "latency"}, "packet"),
 }
 #: training run -> the arm whose configuration trains it (packet arms share one: training is switch-free)

@@ -1,0 +1,26 @@
+"""docs/monty.md's result tables are the ones benchmarks/monty_docs.py generates from the committed protocol.json."""
+
+import json
+from pathlib import Path
+
+from rankorder.monty import summary
+
+ROOT = Path(__file__).resolve().parents[2]
+PROTOCOL = ROOT / "benchmarks" / "results" / "monty" / "protocol.json"
+
+
+def test_docs_tables_are_generated_from_the_committed_protocol():
+    text = (ROOT / "docs" / "monty.md").read_text()
+    block = text[text.index(summary.BEGIN):text.index(summary.END) + len(summary.END)]
+    assert block == summary.markdown(json.loads(PROTOCOL.read_text()))
+
+
+def test_committed_protocol_holds_its_episodes_and_counts_them():
+    result = json.loads(PROTOCOL.read_text())
+    assert len(result["objects"]) >= 10
+    for arm, a in result["arms"].items():
+        eps = result["episodes"][f"protocol/{arm}"]
+        assert a["episodes"] == len(eps) and a["accuracy"] == sum(e["correct"] for e in eps) / len(eps)
+        pv = a["paired_vs_stock"]
+        assert pv["arm_only"] + pv["stock_only"] <= pv["episodes"] == len(eps)
+
