@@ -15,6 +15,7 @@ import contextlib
 import csv
 import json
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -108,7 +109,9 @@ def execute(task: dict, out: str, *after) -> dict:
     if record is not None:
         return record
     d = out / task["dir"]
-    d.mkdir(parents=True, exist_ok=True)
+    if d.exists():  # a run cut off before its done.json: Monty would append to its files
+        shutil.rmtree(d)
+    d.mkdir(parents=True)
     model = out / task["model"] if task.get("model") else None
     cfg = monty_run.compose(task["kind"], task["arm"], data_path=Path(task["data_path"]), objects=task["objects"],
                             rotations=task["rotations"], seed=task["seed"],
