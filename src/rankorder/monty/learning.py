@@ -48,6 +48,8 @@ from rankorder.monty.sensor import PACKET
 from rankorder.plasticity import STDP
 
 DISPLACEMENTS = ("sensed", "latency")
+#: Monty updates objects in threads and pickles its modules with their config: the lock lives here
+_DECODE_LOCK = threading.Lock()
 
 
 class _DisplacementRewriter:
@@ -88,7 +90,6 @@ class RankOrderLM(EvidenceGraphLM):
         self.lambdas: dict[str, float] = {}
         self.lambda_history: dict[str, list[float]] = {}
         self.sequences: dict[str, list[np.ndarray]] = {}   # every training episode's packets, per object
-        self._lock = threading.Lock()
         self.hypotheses_updater = _DisplacementRewriter(self.hypotheses_updater, self._rewrite_displacement)
         self._displacer = getattr(self.hypotheses_updater, "_hypotheses_displacer", None)
         if leak and (self._displacer is None or not hasattr(self._displacer, "past_weight")):
@@ -156,7 +157,7 @@ class RankOrderLM(EvidenceGraphLM):
         (Monty displaces every object's hypotheses with the same vector, one thread per object)."""
         if d is None or self.displacement == "sensed":
             return d
-        with self._lock:
+        with _DECODE_LOCK:
             if self._decoded is None or self._decoded[0] != self.step:
                 self._decoded = (self.step, self._decode(np.asarray(d, dtype=float)))
             return self._decoded[1]
