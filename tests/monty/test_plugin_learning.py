@@ -158,3 +158,11 @@ def test_latency_rule_decodes_length_from_step_timing_keeps_jumps_and_decides_on
     assert make_lm(displacement="sensed")._rewrite_displacement(d) is d
     with pytest.raises(RankorderError, match="displacement"):
         make_lm(displacement="teleport")
+
+
+def test_the_learning_module_pickles_as_monty_saves_it_with_the_config():
+    import pickle
+
+    lm = make_lm(displacement="latency", leak=True, stdp_evidence=True)
+    lm.stdp_weights = {"mug": np.eye(N)}
+    assert np.array_equal(pickle.loads(pickle.dumps(lm)).stdp_weights["mug"], np.eye(N))

@@ -69,6 +69,8 @@ class _DisplacementRewriter:
         return self._inner.__exit__(*exc)
 
     def __getattr__(self, name):
+        if name == "_inner":  # not set yet (unpickling): no recursion through __getattr__
+            raise AttributeError(name)
         return getattr(self._inner, name)
 
 
