@@ -18,8 +18,10 @@ Writes to OUT/:
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import os
+import pprint
 import shutil
 import subprocess
 import sys
@@ -30,7 +32,7 @@ import numpy as np
 
 from rankorder import io
 from rankorder.backends.pynn import translation as tr
-from rankorder.deploy.spinnaker import limits, reports
+from rankorder.deploy.spinnaker import limits, reports, schema
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network, SpikeInput
 from rankorder.model.stimulus import default_raster
@@ -117,7 +119,7 @@ def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
            "resets": [{"population": p.name, "interval": p.reset_interval, "offset": p.reset_offset}
                       for p in net.populations if p.reset_interval],
            "readout": None,
-           "limits": {k: v for k, v in limits.SPYNNAKER_RANGES.items() if k != "weight_bits"}}
+           "limits": schema.limits_block(limits.SPYNNAKER_RANGES)}
     if net.readout is not None:
         out["readout"] = {"population": net.readout.population, "rule": net.readout.rule, "tie": net.readout.tie}
     return out
@@ -165,6 +167,28 @@ def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
     return out
 
 
+#: the line of script.py that the export replaces by the limits and the schema's code
+SCHEMA_MARK = "#@SCHEMA@\n"
+
+
+def script_text() -> str:
+    """The bundle's run_spinnaker.py: script.py with, at its mark, ``LIMITS`` (sPyNNaker's ranges,
+    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring), so the script checks its data
+    with the same schema as rankorder's check_bundle, and stands alone."""
+    here = Path(__file__).parent
+    text = (here / "script.py").read_text(encoding="utf-8")
+    code = (here / "schema.py").read_text(encoding="utf-8")
+    tree = ast.parse(code)
+    start = tree.body[0].end_lineno if ast.get_docstring(tree) is not None else 0
+    code = "".join(code.splitlines(keepends=True)[start:]).strip("\n")
+    if text.count(SCHEMA_MARK) != 1:
+        raise AssertionError(f"script.py must hold the line {SCHEMA_MARK.strip()!r} once")
+    block = (f"# ---- written by rankorder's export: sPyNNaker's ranges (rankorder/deploy/spinnaker/limits.py) ----\n"
+             f"LIMITS = {pprint.pformat(limits.SPYNNAKER_RANGES, sort_dicts=False, width=110)}\n\n"
+             f"# ---- and the data files' schema (rankorder/deploy/spinnaker/schema.py) ----\n{code}\n")
+    return text.replace(SCHEMA_MARK, block)
+
+
 def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict:
     """Write the script and data/; refuses (by name and value) anything outside sPyNNaker's ranges. Returns the
     weight resolution per post population and receptor and the current / alpha bounds (limits.alpha_bounds)."""
@@ -172,7 +196,7 @@ def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict
     resolution = limits.check_spynnaker_ranges(data)
     io.write_json(out / "data" / "network.json", data)
     io.write_json(out / "data" / "stimulus.json", example_stimulus(net, examples))
-    io.write_text(out / SCRIPT, (Path(__file__).parent / "script.py").read_text(encoding="utf-8"))
+    io.write_text(out / SCRIPT, script_text())
     return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": limits.alpha_bounds(data)}
 
 

@@ -6,19 +6,28 @@
     python run_spinnaker.py --simulator nest    # the same network and trials on pyNN.nest
 
 Standalone: needs sPyNNaker (pip install spynnaker) or PyNN with NEST, and the data/ folder beside it, not
-rankorder. Weights are frozen (the trained ones); plasticity is not run. Scheduled resets clear the voltage
-of a population between runs: sPyNNaker's set_state (its initialize has no effect after a run), PyNN's
-initialize on NEST. results.json holds each trial's spikes and decision, the reference's decisions carried
-in data/stimulus.json and the fraction of trials where they agree.
+rankorder. Before anything is built, data/network.json and data/stimulus.json are checked against the schema and
+sPyNNaker's ranges below (a malformed file: one line naming the file, the field and the value, exit 2), and the
+run's cost against its budget (--max-steps). Weights are frozen (the trained ones); plasticity is not run.
+Scheduled resets clear the voltage of a population between runs: sPyNNaker's set_state (its initialize has no
+effect after a run), PyNN's initialize on NEST. results-SIMULATOR.json (each simulator its own; --out to
+choose, inside the bundle or the working directory) holds each trial's spikes and decision, the reference's
+decisions carried in data/stimulus.json and the fraction of trials where they agree (none when no spike was
+recorded, as on a virtual board).
 """
 
 import argparse
 import json
+import logging
 import math
+import os
 import pathlib
+import stat
 import sys
+import tempfile
 
 HERE = pathlib.Path(__file__).resolve().parent
+log = logging.getLogger("run_spinnaker")
 
 
 def fail(msg):
@@ -26,58 +35,7 @@ def fail(msg):
     sys.exit(2)
 
 
-def check(net):
-    """Every weight, delay, size and parameter within the ranges data/network.json declares (sPyNNaker's)."""
-    lim = net["limits"]
-    for p in net["populations"] + net["inputs"]:
-        if not 1 <= p["size"] <= lim["max_population_size"]:
-            fail(f"population {p['name']!r}: size {p['size']} outside 1..{lim['max_population_size']}")
-    for p in net["populations"]:
-        for k, v in p["params"].items():
-            for x in v if isinstance(v, list) else [v]:
-                if not (math.isfinite(x) and abs(x) < lim["max_abs_parameter"]):
-                    fail(f"population {p['name']!r}: {k} = {x} outside s16.15's range "
-                         f"(|x| < {lim['max_abs_parameter']})")
-    for pr in net["projections"]:
-        for pre, post, w, d in pr["connections"]:
-            if not (math.isfinite(w) and abs(w) < lim["max_abs_weight_nA"]):
-                fail(f"projection {pr['name']!r}: weight {w} nA ({pre} -> {post}) outside "
-                     f"|w| < {lim['max_abs_weight_nA']} nA")
-            steps = d / net["dt_ms"]
-            if not (abs(steps - round(steps)) < 1e-6 and 1 <= round(steps) <= lim["max_delay_steps"]):
-                fail(f"projection {pr['name']!r}: delay {d} ms ({pre} -> {post}) is not 1..{lim['max_delay_steps']} "
-                     f"steps of {net['dt_ms']} ms")
-
-
-def check_alpha(net):
-    """sPyNNaker's IF_curr_exp forms alpha = I tau_m / cm + v_rest in s16.15 (lif_neuron_closed_form): refuse a
-    neuron whose largest current can overflow it. Per receptor, the current is at most the summed |w| of the
-    neuron's incoming synapses times tau_syn / dt (each synapse delivers once per step at most; sPyNNaker's
-    exponential synapse adds w (tau_syn / dt)(1 - decay) and decays by decay each step), plus i_offset; V before
-    a step lies between min(alpha, v_reset, 0) and max(v_thresh, v_reset, 0). The bound rankorder's export checks."""
-    top, dt = net["limits"]["max_abs_parameter"], net["dt_ms"]
-    summed = {}
-    for pr in net["projections"]:
-        for pre, post, w, d in pr["connections"]:
-            key = (pr["post"], pr["receptor"], int(post))
-            summed[key] = summed.get(key, 0.0) + abs(w)
-    for p in net["populations"]:
-        q = p["params"]
-        for j in range(p["size"]):
-            at = {k: (v[j] if isinstance(v, list) else v) for k, v in q.items()}
-            cur = {}
-            for r, tau in (("excitatory", at["tau_syn_E"]), ("inhibitory", at["tau_syn_I"])):
-                cur[r] = summed.get((p["name"], r, j), 0.0) * tau / dt + 2.0 ** -14 / (1.0 - math.exp(-dt / tau))
-            r_m = at["tau_m"] / at["cm"]
-            hi, lo = at["i_offset"] + cur["excitatory"], at["i_offset"] - cur["inhibitory"]
-            a_hi, a_lo = hi * r_m + at["v_rest"], lo * r_m + at["v_rest"]
-            v_lo, v_hi = min(a_lo, at["v_reset"], 0.0), max(at["v_thresh"], at["v_reset"], 0.0)
-            for r, c, a, dv in (("excitatory", hi, a_hi, a_hi - v_lo), ("inhibitory", lo, a_lo, a_lo - v_hi)):
-                if max(cur[r], abs(c), abs(a), abs(dv)) >= top:
-                    fail(f"population {p['name']!r} neuron {j} {r}: current up to {c:g} nA x tau_m/cm {r_m:g} "
-                         f"gives alpha = {a:g} mV (alpha - V up to {dv:g} mV), outside s16.15's range "
-                         f"(|x| < {top})")
-
+#@SCHEMA@
 
 def build(sim, net, trial):
     pops = {}
@@ -170,30 +128,99 @@ def run_trial(sim, simulator, net, stim, trial, map_only):
     return out
 
 
+def positive(text):
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return n
+
+
+def output_path(arg, simulator):
+    """Where the results go: ``--out`` or the bundle's results-SIMULATOR.json; refused unless its folder is (after
+    symlinks) the bundle, the working directory or inside one of them, and unless it is a regular file or new."""
+    path = pathlib.Path(arg) if arg else HERE / f"results-{simulator}.json"
+    if not path.is_absolute():
+        path = pathlib.Path.cwd() / path
+    folder = path.parent.resolve()
+    inside = [r for r in (HERE, pathlib.Path.cwd().resolve()) if folder == r or r in folder.parents]
+    if not inside or not folder.is_dir():
+        fail(f"--out {str(path)!r}: the results are written only inside the bundle ({HERE}) or the working "
+             f"directory ({pathlib.Path.cwd()})")
+    path = folder / path.name
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    if stat.S_ISLNK(st.st_mode):
+        fail(f"--out {str(path)!r} is a symlink (to {os.readlink(path)!r}); the results are written only as a "
+             f"regular file, never through a link")
+    if not stat.S_ISREG(st.st_mode):
+        fail(f"--out {str(path)!r} exists and is not a regular file")
+    return path
+
+
+def write_results(path, results):
+    """A temporary file beside ``path``, renamed onto it: nothing half-written, and never through a link."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(json.dumps(results, indent=1))
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def spynnaker_config():
+    """The user's sPyNNaker config, where sPyNNaker looks for it; without one, sPyNNaker writes a template to the
+    home directory and stops, so the script refuses first."""
+    places = [os.path.join(os.path.expanduser("~"), ".spynnaker.cfg")]
+    try:
+        import appdirs  # sPyNNaker's own dependency, which it asks for the two other places
+        places = [os.path.join(appdirs.site_config_dir(), ".spynnaker.cfg"),
+                  os.path.join(appdirs.user_config_dir(), ".spynnaker.cfg")] + places
+    except ImportError:
+        pass
+    found = [f for f in places if os.path.isfile(f)]
+    if not found:
+        fail(f"no sPyNNaker config ({', '.join(places)}): write ~/.spynnaker.cfg for your board (or "
+             f"[Machine] virtual_board = True, version = 5), or run --simulator nest")
+    return found
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trial", type=int, default=None, help="run only this example trial")
     ap.add_argument("--map-only", action="store_true", help="one run of the network (mapping), no results")
     ap.add_argument("--simulator", choices=("spinnaker", "nest"), default="spinnaker",
                     help="pyNN.spiNNaker (default) or pyNN.nest")
+    ap.add_argument("--max-steps", type=positive, default=DEFAULT_MAX_STEPS,
+                    help=f"refuse a trial of more steps than this (default {DEFAULT_MAX_STEPS})")
+    ap.add_argument("--out", default=None, help="the results file (default: the bundle's results-SIMULATOR.json); "
+                                                "inside the bundle or the working directory")
     args = ap.parse_args()
     try:
-        net = json.loads((HERE / "data" / "network.json").read_text(encoding="utf-8"))
-        stim = json.loads((HERE / "data" / "stimulus.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        fail(f"cannot read the bundle's data/: {e}")
-    check(net)
-    check_alpha(net)
-    if args.trial is not None and not 0 <= args.trial < len(stim["trials"]):
-        fail(f"--trial must be in 0..{len(stim['trials']) - 1}, got {args.trial}")
+        net, stim, size = load(str(HERE), LIMITS)
+        if args.trial is not None and not 0 <= args.trial < len(stim["trials"]):
+            fail(f"--trial must be in 0..{len(stim['trials']) - 1}, got {args.trial}")
+        runs = 1 if args.map_only or args.trial is not None else len(stim["trials"])
+        check_cost(estimate(net, stim, runs, size), args.max_steps)
+    except DataError as e:
+        fail(str(e))
+    out = None if args.map_only else output_path(args.out, args.simulator)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("run_spinnaker: %(levelname)s: %(message)s"))
+    log.addHandler(handler)
+    log.propagate = False
     if args.simulator == "nest":
-        import logging
-        import os
-
         os.environ.setdefault("PYNEST_QUIET", "1")
         logging.getLogger("PyNN").setLevel(logging.ERROR)  # "NEST does not allow setting an initial value ..."
         import pyNN.nest as sim
     else:
+        spynnaker_config()
         import pyNN.spiNNaker as sim
 
     index = range(len(stim["trials"])) if args.trial is None else [args.trial]
@@ -201,19 +228,26 @@ def main():
         run_trial(sim, args.simulator, net, stim, stim["trials"][index[0]], True)
         return
     trials = [run_trial(sim, args.simulator, net, stim, stim["trials"][b], False) for b in index]
-    results = {"simulator": args.simulator, "trials": trials}
+    spikes = sum(len(st) for t in trials for trains in t["spikes"].values() for st in trains)
+    results = {"simulator": args.simulator, "spikes_recorded": spikes, "trials": trials}
     if net.get("readout"):
         ref = stim.get("reference_decisions")
         results["decisions"] = [t["decision"] for t in trials]
         if ref is not None:
             results["reference_decisions"] = [ref[b] for b in index]
-            same = [a == b for a, b in zip(results["decisions"], results["reference_decisions"])]
-            results["agreement"] = sum(same) / len(same)
-    (HERE / "results.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
+            results["agreement"] = None
+            if spikes:
+                same = [a == b for a, b in zip(results["decisions"], results["reference_decisions"])]
+                results["agreement"] = sum(same) / len(same)
+    if not spikes:
+        log.warning(f"no spike was recorded in {len(trials)} trial(s) on {args.simulator} (a virtual board "
+                    f"returns none): no agreement figure; {out.name} holds empty spike trains")
+    write_results(out, results)
     for t in trials:
         print(t.get("label"), "->", t.get("decision"))
-    if "agreement" in results:
+    if results.get("agreement") is not None:
         print(f"agreement with the reference: {results['agreement']:.3f} over {len(trials)} trials")
+    print(f"results: {out}")
 
 
 if __name__ == "__main__":
