@@ -204,29 +204,37 @@ def _number(v, where, lo, hi, is_open, what="a number"):
                         f"{')' if is_open else ']'}")
 
 
+def _at(where, key):
+    return f"{where}.{key}" if where else str(key)
+
+
+def _lead(where):
+    return f"{where}: " if where else ""
+
+
 def conform(v, spec, where, limits):
-    """Refuse ``v`` (at ``where``, "file: field") unless it has the shape and ranges of ``spec``."""
+    """Refuse ``v`` (the field ``where``, "" at the top) unless it has the shape and ranges of ``spec``."""
     kind = spec[0]
     if kind == "obj":
         if not isinstance(v, dict):
-            raise DataError(f"{where}: must be an object, got {_kind(v)}")
+            raise DataError(f"{_lead(where)}must be an object, got {_kind(v)}")
         fields, optional = spec[1], spec[2]
         for k in v:
             if k not in fields:
-                raise DataError(f"{where}: unknown field {_show(k)} (known: {', '.join(fields)})")
+                raise DataError(f"{_lead(where)}unknown field {_show(k)} (known: {', '.join(fields)})")
         for k, s in fields.items():
             if k in v:
-                conform(v[k], s, f"{where}.{k}", limits)
+                conform(v[k], s, _at(where, k), limits)
             elif k not in optional:
-                raise DataError(f"{where}: missing field {k!r}")
+                raise DataError(f"{_lead(where)}missing field {k!r}")
     elif kind == "map":
         if not isinstance(v, dict):
-            raise DataError(f"{where}: must be an object, got {_kind(v)}")
+            raise DataError(f"{_lead(where)}must be an object, got {_kind(v)}")
         for k, x in v.items():
-            conform(x, spec[1], f"{where}.{k}", limits)
+            conform(x, spec[1], _at(where, k), limits)
     elif kind == "list":
         if not isinstance(v, list):
-            raise DataError(f"{where}: must be a list, got {_kind(v)}")
+            raise DataError(f"{_lead(where)}must be a list, got {_kind(v)}")
         for i, x in enumerate(v):
             conform(x, spec[1], f"{where}[{i}]", limits)
     elif kind == "row":
@@ -293,9 +301,16 @@ def _steps(x, dt):
     return int(k) if abs(s - k) <= WHOLE * max(1.0, abs(s)) else None
 
 
+def _conform_file(data, spec, rel, limits):
+    try:
+        conform(data, spec, "", limits)
+    except DataError as e:
+        raise DataError(f"{rel}: {e}") from None
+
+
 def check_network(net, limits, rel=NETWORK_FILE):
     """network.json against the schema, the limits, and itself (names, indices, delays); then the alpha bound."""
-    conform(net, NETWORK, rel, limits)
+    _conform_file(net, NETWORK, rel, limits)
     expected = limits_block(limits)
     block = net["limits"]
     for k in set(block) | set(expected):
@@ -380,7 +395,7 @@ def check_stimulus(stim, net, limits, rel=STIMULUS_FILE):
     """stimulus.json against the schema and the network: inputs by name, one train per neuron, each strictly
     increasing whole steps within the run (from step max(t0, 1) to before steps + t0); reference decisions one
     per trial."""
-    conform(stim, STIMULUS, rel, limits)
+    _conform_file(stim, STIMULUS, rel, limits)
     sizes = {i["name"]: i["size"] for i in net["inputs"]}
     dt, t0, steps = net["dt_ms"], net["t0"], stim["steps"]
     first, end = max(t0, 1), steps + t0
