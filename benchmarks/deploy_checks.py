@@ -94,7 +94,7 @@ def spinnaker_on_nest(net) -> dict:
             wall = time.perf_counter() - t
             if p.returncode != 0:
                 raise SystemExit(p.stderr[-2000:])
-            r = json.loads((b / "results.json").read_text())
+            r = json.loads((b / "results-nest.json").read_text())
             stim = json.loads((b / "data" / "stimulus.json").read_text())
             labels = [t["label"].startswith(TRAVERSAL_OBJECTS[1].name) for t in stim["trials"]]
             out[key] = {

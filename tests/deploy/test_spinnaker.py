@@ -140,7 +140,8 @@ def test_bundle_script_refuses_an_edited_weight(tmp_path):
     p = subprocess.run([sys.executable, str(tmp_path / "run_spinnaker.py"), "--simulator", "nest"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.strip().splitlines() == [
-        "run_spinnaker: error: projection 'w': weight 1000000000.0 nA (0 -> 0) outside |w| < 65536.0 nA"]
+        "run_spinnaker: error: data/network.json: projections[0].connections[0][2] (weight nA) = 1000000000.0: must "
+        "be a finite number in (-65536, 65536)"]
 
 
 def test_one_step_pulses_end_on_time(tmp_path):
@@ -158,6 +159,6 @@ def test_one_step_pulses_end_on_time(tmp_path):
     p = subprocess.run([sys.executable, str(tmp_path / "run_spinnaker.py"), "--simulator", "nest"],
                        capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
-    got = json.loads((tmp_path / "results.json").read_text())["trials"][0]["spikes"]["p"]
+    got = json.loads((tmp_path / "results-nest.json").read_text())["trials"][0]["spikes"]["p"]
     # 2 x 0.45 = 0.9 stays below 1 (it crossed it with the synapse's memory); 2 x 0.55 = 1.1 fires once
     assert [len(s) for s in got] == [0, 1]

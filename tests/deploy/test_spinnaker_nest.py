@@ -53,7 +53,7 @@ def test_script_on_nest_agrees_with_the_reference(bundle):
     assert len(stim["trials"]) == 2 + 2 * objects.NOISY_TRIALS
     p = _script(bundle, "--simulator", "nest")
     assert p.returncode == 0, p.stderr[-2000:]
-    res = json.loads((bundle / "results.json").read_text())
+    res = json.loads((bundle / "results-nest.json").read_text())
     assert res["simulator"] == "nest" and res["reference_decisions"] == stim["reference_decisions"]
     assert set(res["reference_decisions"]) == {0, 1}  # both classes decided: agreement is not vacuous
     same = np.mean(np.array(res["decisions"]) == np.array(res["reference_decisions"]))
@@ -73,4 +73,4 @@ def test_pulse_tails_are_what_makes_it_agree(bundle, tmp_path):
     data["projections"] = [p for p in data["projections"] if "tail_of" not in p]
     f.write_text(json.dumps(data))
     assert _script(copy, "--simulator", "nest").returncode == 0
-    assert json.loads((copy / "results.json").read_text())["agreement"] < PYNN_TOLERANCES["decisions"]
+    assert json.loads((copy / "results-nest.json").read_text())["agreement"] < PYNN_TOLERANCES["decisions"]
