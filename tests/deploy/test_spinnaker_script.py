@@ -308,3 +308,94 @@ def test_the_virtual_board_leaves_the_nest_results_alone(traversal, tmp_path):
     assert "run_spinnaker: WARNING: no spike was recorded in 1 trial(s) on spinnaker" in p.stderr
     assert "agreement with the reference" not in p.stdout
     assert set(os.listdir(tmp_path / "home")) <= {".spynnaker.cfg", ".config", ".cache", "mpl"}
+
+
+def _said(bundle, name, change):
+    """schema.load's refusal of the small bundle with ``change`` made to data/NAME.json, or None."""
+    _edit(bundle, name, change)
+    try:
+        schema.load(str(bundle), spinnaker.limits.SPYNNAKER_RANGES)
+    except schema.DataError as e:
+        return str(e)
+    return None
+
+
+V0 = ("projections", 2, "connections", 0)  # 'v': p (3 neurons) -> out (2)
+TRAIN = ("trials", 0, "spike_times", "in", 0)  # steps 16 after t0 = 2: spikes at steps 2..17 (dt 1 ms)
+
+
+@pytest.mark.parametrize("name, change, said", [
+    ("network", _set(W0 + (0,), 1), None),  # the last neuron of 'in'
+    ("network", _set(W0 + (0,), 2), "(pre) = 2: outside 0..1"),
+    ("network", _set(V0 + (1,), 1), None),
+    ("network", _set(V0 + (1,), 2), "(post) = 2: outside 0..1"),
+    ("network", _set(V0 + (3,), 144.0), None),
+    ("network", _set(V0 + (3,), 145.0), "(delay ms) = 145.0: not 1..144 whole steps of 1 ms"),
+    ("network", _set(V0 + (3,), 0.5), "(delay ms) = 0.5: not 1..144 whole steps"),
+    ("network", _set(V0 + (2,), 65536.0), "(weight nA) = 65536.0: must be a finite number in (-65536, 65536)"),
+    ("network", _set(V0 + (2,), -65536.0), "(weight nA) = -65536.0: must be a finite number in (-65536, 65536)"),
+    ("network", _set(("populations", 0, "params", "tau_m"), 0.0), "params.tau_m = 0.0: must be a finite number in (0"),
+    ("network", _set(("populations", 0, "params", "v_thresh"), 65536.0), "params.v_thresh = 65536.0: must be a finite"),
+    ("network", _set(("populations", 0, "params", "v_thresh"), [0.5, 0.5]), "params.v_thresh: 2 values for 3 neurons"),
+    ("network", _set(("populations", 0, "size"), 196609), "size = 196609: must be an integer in 1..196608"),
+    ("network", _set(("populations", 1, "name"), "in"), "inputs[0].name = 'in': a second population of that name"),
+    ("network", _set(("projections", 0, "post"), "in"), "projections[0].post = 'in': no such population (a proj"),
+    ("network", _set(("projections", 0, "pre"), "nowhere"), "projections[0].pre = 'nowhere': no such population or"),
+    ("network", _set(("projections", 1, "tail_of"), "x"), "projections[1].tail_of = 'x': no such projection"),
+    ("network", _set(("projections", 1, "name"), "w"), "projections: two projections named 'w'"),
+    ("network", _set(("resets", 0, "interval"), 1), None),
+    ("network", _set(("limits", "extra"), 1), "limits.extra = 1, but the script's own limit is None"),
+    ("network", _drop(("limits", "max_delay_steps")), "limits.max_delay_steps = None, but the script's own limit is 144"),
+    ("network", _set(("populations", 0, "bias"), 1), "populations[0]: unknown field 'bias'"),
+    ("network", _set(("format",), "rankorder-loihi"), "format = 'rankorder-loihi': must be 'rankorder-spinnaker'"),
+    ("stimulus", _set(TRAIN, [2.0, 17.0]), None),
+    ("stimulus", _set(TRAIN, [1.0]), "spike_times.in[0][0] = 1.0: spike times must be strictly increasing whole steps"),
+    ("stimulus", _set(TRAIN, [18.0]), "= 18.0: spike times must be strictly increasing whole steps of 1 ms, 2 to 17 ms"),
+    ("stimulus", _set(TRAIN, [3.0, 3.0]), "spike_times.in[0][1] = 3.0: spike times must be strictly increasing"),
+    ("stimulus", _set(TRAIN, [3.5]), "= 3.5: spike times must be"),
+    ("stimulus", _set(("trials", 0, "spike_times", "ghost"), [[]]), "spike_times.ghost = 'ghost': no such input"),
+    ("stimulus", _set(("reference_decisions",), [1]), None),
+    ("stimulus", _set(("reference_decisions",), [2]), "reference_decisions[0] = 2: outside -1..1"),
+    ("stimulus", _set(("reference_decisions",), [0, 0]), "reference_decisions: 2 decisions for 1 trials"),
+    ("stimulus", _set(("trials",), []), "trials = []: no trial to run"),
+    ("stimulus", _set(("steps",), 0), "steps = 0: must be an integer in 1.."),
+])
+def test_each_rule_at_its_boundary(bundle, name, change, said):
+    got = _said(bundle, name, change)
+    if said is None:
+        assert got is None
+    else:
+        assert got is not None and said in got and got.startswith(f"data/{name}.json: "), got
+
+
+def test_nesting_and_size_are_bounded_before_parsing(bundle, monkeypatch):
+    f = bundle / "data" / "network.json"
+    assert schema.nesting('{"a": ["[[[", {"b": [1]}]}') == 4  # brackets inside strings do not count
+    f.write_text("[" * 8 + "]" * 8)
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: must be an object, got a list"
+    f.write_text("[" * 9 + "]" * 9)
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: nested 9 levels deep, at most 8"
+    f.write_text('{"a": ' + "1" * 25 + "}")
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: an integer of 25 digits (at most 24)"
+    f.write_text('{"a": NaN}')
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: NaN is not a JSON number (numbers must be finite)"
+    f.write_text('{"a": 1, "a": 2}')
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: the field 'a' appears twice in one object"
+    f.write_text("[" + " " * 98 + "]")
+    monkeypatch.setattr(schema, "MAX_FILE_BYTES", 100)
+    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: must be an object, got a list"
+    f.write_text("[" + " " * 99 + "]")
+    assert _said(bundle, "stimulus", lambda d: None) == (
+        "data/network.json: 101 bytes, more than the 100 a data file may have")
+
+
+def test_the_memory_budget_is_inclusive(small, monkeypatch):
+    net, stim, size = schema.load(str(small), spinnaker.limits.SPYNNAKER_RANGES)
+    cost = schema.estimate(net, stim, 1, size)
+    assert cost["memory_bytes"] == (schema.JSON_EXPANSION * size + schema.BYTES_PER_SYNAPSE * 24
+                                    + schema.BYTES_PER_NEURON * 7 + schema.BYTES_PER_RECORDED_SPIKE * 5 * 19)
+    monkeypatch.setattr(schema, "MEMORY_BUDGET_BYTES", cost["memory_bytes"])
+    schema.check_cost(cost, 10**6)
+    monkeypatch.setattr(schema, "MEMORY_BUDGET_BYTES", cost["memory_bytes"] - 1)
+    with pytest.raises(schema.DataError, match="past the memory budget"):
+        schema.check_cost(cost, 10**6)
