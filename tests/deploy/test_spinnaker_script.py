@@ -320,6 +320,13 @@ def _said(bundle, name, change):
     return None
 
 
+def _alpha_minus_v(span):
+    """'out' with tau_m / cm = 1e-20 (alpha = v_rest, to the last bit) and v_rest = -v_thresh = -span / 2: alpha - V
+    reaches exactly -span on the inhibitory side; s16.15 holds |x| < 2^16 only."""
+    return _both(*(_set(("populations", 1, "params", k), v) for k, v in
+                   (("tau_m", 1e-20), ("cm", 1.0), ("v_rest", -span / 2), ("v_thresh", span / 2), ("v_reset", 0.0))))
+
+
 V0 = ("projections", 2, "connections", 0)  # 'v': p (3 neurons) -> out (2)
 TRAIN = ("trials", 0, "spike_times", "in", 0)  # steps 16 after t0 = 2: spikes at steps 2..17 (dt 1 ms)
 
@@ -348,6 +355,8 @@ TRAIN = ("trials", 0, "spike_times", "in", 0)  # steps 16 after t0 = 2: spikes a
     ("network", _drop(("limits", "max_delay_steps")), "limits.max_delay_steps = None, but the script's own limit is 144"),
     ("network", _set(("populations", 0, "bias"), 1), "populations[0]: unknown field 'bias'"),
     ("network", _set(("format",), "rankorder-loihi"), "format = 'rankorder-loihi': must be 'rankorder-spinnaker'"),
+    ("network", _alpha_minus_v(65536.0), "population 'out' neuron 0 inhibitory: current up to "),
+    ("network", _alpha_minus_v(65535.0), None),
     ("stimulus", _set(TRAIN, [2.0, 17.0]), None),
     ("stimulus", _set(TRAIN, [1.0]), "spike_times.in[0][0] = 1.0: spike times must be strictly increasing whole steps"),
     ("stimulus", _set(TRAIN, [18.0]), "= 18.0: spike times must be strictly increasing whole steps of 1 ms, 2 to 17 ms"),
