@@ -90,7 +90,8 @@ def test_bundle_script_refuses_an_edited_capacitance(tmp_path):
                        capture_output=True, text=True)
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2 and len(lines) == 1, p.stderr[-2000:]
-    assert lines[0].startswith("run_spinnaker: error: data/network.json: population 'acc' neuron 0 excitatory: current up to ")
+    assert lines[0].startswith("run_spinnaker: error: data/network.json: population 'acc' neuron 0 excitatory: "
+                               "current up to ")
     assert "x tau_m/cm 1100 gives alpha = " in lines[0] and "outside s16.15's range (|x| < 65536.0)" in lines[0]
 
 

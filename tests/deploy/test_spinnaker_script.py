@@ -108,7 +108,8 @@ CASES = {
     "parameter as a string": ("network", _set(("populations", 0, "params", "tau_m"), "20"),
                               f"{NET}: populations[0].params.tau_m = '20': must be a number or a list of numbers"),
     "limits missing": ("network", _drop(("limits",)), f"{NET}: missing field 'limits'"),
-    "params missing": ("network", _drop(("populations", 1, "params")), f"{NET}: populations[1]: missing field 'params'"),
+    "params missing": ("network", _drop(("populations", 1, "params")),
+                       f"{NET}: populations[1]: missing field 'params'"),
     "reset on a ghost": ("network", _set(("resets", 0, "population"), "ghost"),
                          f"{NET}: resets[0].population = 'ghost': no such population (known: 'p', 'out')"),
     "ghost readout": ("network", _set(("readout", "population"), "ghost"),
@@ -352,14 +353,16 @@ TRAIN = ("trials", 0, "spike_times", "in", 0)  # steps 16 after t0 = 2: spikes a
     ("network", _set(("projections", 1, "name"), "w"), "projections: two projections named 'w'"),
     ("network", _set(("resets", 0, "interval"), 1), None),
     ("network", _set(("limits", "extra"), 1), "limits.extra = 1, but the script's own limit is None"),
-    ("network", _drop(("limits", "max_delay_steps")), "limits.max_delay_steps = None, but the script's own limit is 144"),
+    ("network", _drop(("limits", "max_delay_steps")),
+     "limits.max_delay_steps = None, but the script's own limit is 144"),
     ("network", _set(("populations", 0, "bias"), 1), "populations[0]: unknown field 'bias'"),
     ("network", _set(("format",), "rankorder-loihi"), "format = 'rankorder-loihi': must be 'rankorder-spinnaker'"),
     ("network", _alpha_minus_v(65536.0), "population 'out' neuron 0 inhibitory: current up to "),
     ("network", _alpha_minus_v(65535.0), None),
     ("stimulus", _set(TRAIN, [2.0, 17.0]), None),
     ("stimulus", _set(TRAIN, [1.0]), "spike_times.in[0][0] = 1.0: spike times must be strictly increasing whole steps"),
-    ("stimulus", _set(TRAIN, [18.0]), "= 18.0: spike times must be strictly increasing whole steps of 1 ms, 2 to 17 ms"),
+    ("stimulus", _set(TRAIN, [18.0]),
+     "= 18.0: spike times must be strictly increasing whole steps of 1 ms, 2 to 17 ms"),
     ("stimulus", _set(TRAIN, [3.0, 3.0]), "spike_times.in[0][1] = 3.0: spike times must be strictly increasing"),
     ("stimulus", _set(TRAIN, [3.5]), "= 3.5: spike times must be"),
     ("stimulus", _set(("trials", 0, "spike_times", "ghost"), [[]]), "spike_times.ghost = 'ghost': no such input"),
@@ -387,7 +390,8 @@ def test_nesting_and_size_are_bounded_before_parsing(bundle, monkeypatch):
     f.write_text('{"a": ' + "1" * 25 + "}")
     assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: an integer of 25 digits (at most 24)"
     f.write_text('{"a": NaN}')
-    assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: NaN is not a JSON number (numbers must be finite)"
+    assert _said(bundle, "stimulus", lambda d: None) == (
+        "data/network.json: NaN is not a JSON number (numbers must be finite)")
     f.write_text('{"a": 1, "a": 2}')
     assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: the field 'a' appears twice in one object"
     f.write_text("[" + " " * 98 + "]")
@@ -408,3 +412,18 @@ def test_the_memory_budget_is_inclusive(small, monkeypatch):
     monkeypatch.setattr(schema, "MEMORY_BUDGET_BYTES", cost["memory_bytes"] - 1)
     with pytest.raises(schema.DataError, match="past the memory budget"):
         schema.check_cost(cost, 10**6)
+
+
+def test_the_script_stands_alone(bundle, tmp_path):
+    """It imports the standard library, PyNN and sPyNNaker's appdirs only, and checks its data with no site
+    packages at all (python -S -I: no rankorder, no PyNN)."""
+    import ast
+
+    tree = ast.parse((bundle / spinnaker.SCRIPT).read_text())
+    imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert imported - sys.stdlib_module_names == {"pyNN", "appdirs"}
+    _edit(bundle, "network", _set(W0 + (0,), 999))
+    p = subprocess.run([sys.executable, "-S", "-I", str(bundle / spinnaker.SCRIPT), "--map-only"], capture_output=True,
+                       text=True, cwd=tmp_path, env=_env(tmp_path))
+    assert _one_line(p).startswith(f"{NET}: projections[0].connections[0][0] (pre) = 999: outside 0..1")

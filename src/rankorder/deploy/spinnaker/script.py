@@ -19,7 +19,6 @@ recorded, as on a virtual board).
 import argparse
 import json
 import logging
-import math
 import os
 import pathlib
 import stat
