@@ -222,7 +222,8 @@ def test_a_results_symlink_outside_the_bundle_is_refused_and_its_target_kept(bun
     assert target.read_text() == "keep"
 
 
-@pytest.mark.parametrize("where", ["outside", "through a linked folder", "a folder"])
+@pytest.mark.parametrize("where", ["outside", "through a linked folder", "a folder", "the data", "the script",
+                                   "no folder"])
 def test_results_go_only_inside_the_bundle_or_the_working_directory(bundle, tmp_path, where):
     (tmp_path / "away").mkdir()
     if where == "outside":
@@ -232,12 +233,20 @@ def test_results_go_only_inside_the_bundle_or_the_working_directory(bundle, tmp_
         (bundle / "linked").symlink_to(tmp_path / "away")
         out = bundle / "linked" / "r.json"
         said = f"--out {str(out)!r}: the results are written only inside the bundle"
-    else:
+    elif where == "a folder":
         (bundle / "r.json").mkdir()
         out = bundle / "r.json"
         said = f"--out {str(out)!r} exists and is not a regular file"
+    elif where == "no folder":
+        out = bundle / "nowhere" / "r.json"
+        said = f"--out {str(out)!r}: no folder {str(bundle / 'nowhere')!r}"
+    else:
+        out = bundle / "data" / "network.json" if where == "the data" else bundle / spinnaker.SCRIPT
+        said = f"--out {str(out)!r} is one of the bundle's own files (the script, data/)"
+    before = {f: f.read_bytes() for f in bundle.rglob("*") if f.is_file()}
     assert _one_line(_script(bundle, "--simulator", "nest", "--out", str(out))).startswith(said)
     assert not list((tmp_path / "away").iterdir())
+    assert {f: f.read_bytes() for f in bundle.rglob("*") if f.is_file()} == before
 
 
 @pytest.mark.parametrize("what", ["data folder", "network file"])

@@ -145,10 +145,14 @@ def output_path(arg, simulator):
         path = pathlib.Path.cwd() / path
     folder = path.parent.resolve()
     inside = [r for r in (HERE, pathlib.Path.cwd().resolve()) if folder == r or r in folder.parents]
-    if not inside or not folder.is_dir():
+    if not inside:
         fail(f"--out {str(path)!r}: the results are written only inside the bundle ({HERE}) or the working "
              f"directory ({pathlib.Path.cwd()})")
+    if not folder.is_dir():
+        fail(f"--out {str(path)!r}: no folder {str(folder)!r}")
     path = folder / path.name
+    if path == HERE / pathlib.Path(__file__).name or folder == HERE / "data" or HERE / "data" in folder.parents:
+        fail(f"--out {str(path)!r} is one of the bundle's own files (the script, data/)")
     try:
         st = os.lstat(path)
     except FileNotFoundError:
