@@ -178,7 +178,6 @@ def _try(root, docs, script, run):
             assert "\n" not in said and said.startswith(tuple(f"{f}: " for f in FILES.values())), said
             outcome.append(said)
     assert outcome[0] == outcome[1]
-    event("refused" if outcome[0] else "passed the checks")
     if outcome[0] is None and run is not None:
         for trial in stim["trials"]:
             out = run(net, stim, trial)
@@ -196,8 +195,9 @@ def test_the_exported_data_pass(exported):
 @given(data=st.data())
 def test_fuzz_edited_data_are_refused_in_one_line_or_run(exported, data):
     root, docs, script = exported
-    _try(root, data.draw(edited(docs)), script,
-         lambda n, s, t: script.run_trial(FakeSim(), "nest", n, s, t, False))
+    said = _try(root, data.draw(edited(docs)), script,
+                lambda n, s, t: script.run_trial(FakeSim(), "nest", n, s, t, False))
+    event("refused" if said else "passed the checks")
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -220,4 +220,5 @@ def test_fuzz_larger_on_nest(exported, data):
     """What passes the checks also runs on pyNN.nest itself, in this process (each trial its own setup)."""
     nest = pytest.importorskip("pyNN.nest")
     root, docs, script = exported
-    _try(root, data.draw(edited(docs)), script, lambda n, s, t: script.run_trial(nest, "nest", n, s, t, False))
+    said = _try(root, data.draw(edited(docs)), script, lambda n, s, t: script.run_trial(nest, "nest", n, s, t, False))
+    event("refused" if said else "passed the checks")
