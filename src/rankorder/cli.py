@@ -14,7 +14,7 @@ from typing import Optional
 import typer
 
 from rankorder.commands import backends, conformance, export, importing, monty, network, predictions, report
-from rankorder.commands.options import (BACKEND, JSON, NOISE_MODEL, ONSET_JITTER, OUT, PRECISION, PROGRESS, SEED,
+from rankorder.commands.options import (BACKEND, CONTACT_INTERVAL, JSON, NOISE_MODEL, ONSET_JITTER, OUT, PRECISION, PROGRESS, SEED,
                                         SIMULATOR, TARGET, TIMING, TRAIN, TRIALS, _count, _out_dir)
 from rankorder.errors import RankorderError
 
@@ -66,14 +66,14 @@ def experiment_traversal(seed: int = SEED, trials: int = TRIALS, train: int = TR
                          backend: str = BACKEND, target: Optional[str] = TARGET,
                          precision: Optional[str] = PRECISION, simulator: Optional[str] = SIMULATOR,
                          noise_model: str = NOISE_MODEL, timing: str = TIMING, progress: bool = PROGRESS,
-                         onset_jitter: float = ONSET_JITTER):
+                         onset_jitter: float = ONSET_JITTER, contact_interval: Optional[float] = CONTACT_INTERVAL):
     """S-C-E vs E-C-S discrimination (paper: temporal 100 %, dense 51.2 %)."""
     from dataclasses import replace
 
     from rankorder.experiments import traversal
 
     opts = replace(_options(seed, trials, train, backend, noise_model, timing, progress, json_out),
-                   onset_jitter=onset_jitter)
+                   onset_jitter=onset_jitter, contact_interval=contact_interval)
     settings = _backend_options(target, precision, simulator, backend)
     _finish(traversal, traversal.run(opts, sigma, **settings), out, json_out)
 
@@ -84,14 +84,15 @@ def experiment_noise(seed: int = SEED, trials: int = TRIALS, train: int = TRAIN,
                                                                        help="Runs per noise level."),
                      backend: str = BACKEND, target: Optional[str] = TARGET, precision: Optional[str] = PRECISION,
                      simulator: Optional[str] = SIMULATOR, noise_model: str = NOISE_MODEL, timing: str = TIMING,
-                     progress: bool = PROGRESS, onset_jitter: float = ONSET_JITTER):
+                     progress: bool = PROGRESS, onset_jitter: float = ONSET_JITTER,
+                     contact_interval: Optional[float] = CONTACT_INTERVAL):
     """Accuracy across sensor noise sigma = 0 ... 0.5 (paper Table 3)."""
     from dataclasses import replace
 
     from rankorder.experiments import noise
 
     opts = replace(_options(seed, trials, train, backend, noise_model, timing, progress, json_out),
-                   onset_jitter=onset_jitter)
+                   onset_jitter=onset_jitter, contact_interval=contact_interval)
     settings = _backend_options(target, precision, simulator, backend)
     _finish(noise, noise.run(opts, repeats=repeats, **settings), out, json_out)
 

@@ -39,5 +39,8 @@ SIMULATOR = typer.Option(None, "--simulator", help="PyNN simulator (nest, brian2
 NOISE_MODEL = typer.Option("feature", "--noise-model", help="feature (additive Gaussian) or multiplicative.")
 TIMING = typer.Option("relative", "--timing", help="STDP/score pairing times: relative (rank times) or absolute.")
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Progress bar on stderr.")
+CONTACT_INTERVAL = typer.Option(None, "--contact-interval", metavar="SECONDS",
+                                help="Time between contact onsets (default: the network's contact period, 0.06); "
+                                     "with --onset-jitter, the median interval.")
 ONSET_JITTER = typer.Option(0.0, "--onset-jitter", help="Irregular contacts: every inter-contact interval times "
                             "exp(N(0, J)).")

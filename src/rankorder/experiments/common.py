@@ -28,6 +28,7 @@ class Options:
     noise_model: str = "feature"
     timing: str = "relative"
     onset_jitter: float = 0.0  # every inter-contact interval times exp(N(0, onset_jitter)) (traversal, noise)
+    contact_interval: float | None = None  # seconds between contact onsets (None: the network's contact period)
     progress: bool = False
 
     def __post_init__(self) -> None:
@@ -39,6 +40,8 @@ class Options:
             budget.check(f"{self.trials:,} test and {self.train:,} training traversals per object on backend "
                          f"{self.backend!r}", budget.simulated_bytes(2 * (self.trials + self.train)))
         check.in_range(self.onset_jitter, "onset_jitter", 0.0, np.inf, hi_open=True)
+        if self.contact_interval is not None:
+            check.in_range(self.contact_interval, "contact_interval", 0.0, np.inf, lo_open=True, hi_open=True)
         from rankorder import backends
 
         if self.backend != "algorithm" and self.backend not in backends.names():

@@ -14,8 +14,8 @@ from rankorder import backends
 from rankorder.errors import RankorderError
 from rankorder.experiments.common import Options
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
-from rankorder.traversal import (params_of, plastic, teacher_bias, test_stimulus, training_stimulus,
-                                       traversal_network)
+from rankorder.traversal import (check_onsets, params_of, plastic, teacher_bias, test_stimulus, training_stimulus,
+                                 traversal_network)
 
 
 def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
@@ -27,6 +27,10 @@ def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: n
     each contact arrives (default: the regular contact period).
     """
     net = compiled.network
+    if train_onsets is not None:  # refused before any run, with the traversal's index among all of them
+        check_onsets(net, train_onsets, len(train_x), "training traversal")
+    if test_onsets is not None:
+        check_onsets(net, test_onsets, len(test_x), "test traversal")
     for c in range(params_of(net).n_classes):
         on = None if train_onsets is None else np.asarray(train_onsets)[train_y == c]
         stim, steps = training_stimulus(net, train_x[train_y == c], on)

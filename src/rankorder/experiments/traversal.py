@@ -21,10 +21,18 @@ MIN_INTERVAL = 0.025
 
 
 def contact_onsets(options: Options, n: int, k: int, rng: np.random.Generator) -> np.ndarray | None:
-    """Per-traversal onsets (n, k) when ``options.onset_jitter > 0``: mean interval the network's contact period."""
-    if options.onset_jitter == 0:
+    """Per-traversal onsets (n, k), or None for the network's regular contact period.
+
+    ``options.contact_interval`` (default: that period) is the interval, or with
+    ``options.onset_jitter > 0`` the median interval; a jittered draw is at
+    least ``MIN_INTERVAL``, a fixed interval is taken as given (the network
+    refuses one it cannot pair).
+    """
+    if options.onset_jitter == 0 and options.contact_interval is None:
         return None
-    period = TraversalParams(1, 1).contact_period
+    period = TraversalParams(1, 1).contact_period if options.contact_interval is None else options.contact_interval
+    if options.onset_jitter == 0:
+        return jittered_onsets((n, k), period, 0.0, rng)
     return jittered_onsets((n, k), period, options.onset_jitter, rng, MIN_INTERVAL)
 
 
@@ -87,7 +95,8 @@ def table(result: dict) -> str:
     o = result["options"]
     note = (f"\nsigma = {result['sigma']}, {o['train']} training and {o['trials']} test traversals per object, "
             f"seed {o['seed']}, backend `{o['backend']}`, timing `{o['timing']}`, noise `{o['noise_model']}`, "
-            f"onset jitter {o.get('onset_jitter', 0.0)}. "
+            f"onset jitter {o.get('onset_jitter', 0.0)}"
+            f"{'' if o.get('contact_interval') is None else ', contact interval %g s' % o['contact_interval']}. "
             "Dense sums are identical for both objects, so the dense baseline is at chance by construction; "
             "the ordered-dense baseline (contacts concatenated in order) and the transition baseline (sum of "
             "x_t outer x_t+1) are the fair order-aware comparisons. Pipeline: all four components (packets, "

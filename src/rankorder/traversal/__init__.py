@@ -12,10 +12,13 @@ packet's onset releases it. In short (K = rank slots of a packet):
   *of that packet* (time since its onset). ``echo`` delays the features by
   the same number of neurons.
 - ``features`` x ``tick`` -> ``coinc`` (i, d): feature i fired d steps after
-  its packet's onset; ``coinc`` sets ``hold`` (i, d), a slowly leaking latch.
+  its packet's onset; ``coinc`` sets ``hold`` (i, d), a latch that does not
+  leak (``dv = 0``).
 - the next packet's ``tick`` (d) releases every ``hold`` (*, d) that is set:
   ``hold`` -> ``previous`` replays packet t-1 on top of packet t with its
-  rank times, however long the interval was (up to ``hold`` seconds).
+  rank times, however long the interval was. ``forget`` (an input: the end of
+  a traversal) releases every latch with ``previous`` muted, so that the next
+  traversal of a learning run starts with no packet held.
 - ``previous`` -> ``detect_c`` (plastic, all-to-all, STDP): detector (j, l)
   integrates the weights of the previous-packet spikes that arrived before
   feature j's gate; ``features`` -> ``detect_c`` gate (+g_l, delay 4) and
@@ -61,7 +64,7 @@ class TraversalParams:
     contacts: int = 3            # contacts per traversal (sets the accumulator's range)
     levels: int = 32             # thresholds per detector: graded evidence
     contact_period: float = 0.060  # mean time between contact onsets (regular stimuli use exactly this)
-    hold: float = 0.150          # longest interval over which the previous packet is kept
+    rest: float = 0.300          # training: silence between traversals (STDP traces of one fade before the next)
     dt: float = 0.001
     tau_base: float = 0.010      # the encoder's packet length
     w_init: float = 1.0          # initial plastic weight: room for depression above w_min
@@ -77,7 +80,7 @@ class TraversalParams:
         if not isinstance(self.shared_teacher, (bool, np.bool_)):
             raise RankorderError(f"traversal network shared_teacher must be true or false, got {self.shared_teacher!r}")
         object.__setattr__(self, "shared_teacher", bool(self.shared_teacher))
-        for f in ("contact_period", "hold", "dt", "tau_base"):
+        for f in ("contact_period", "rest", "dt", "tau_base"):
             check.positive(getattr(self, f), f"traversal network {f}")
         if self.plasticity is None:
             object.__setattr__(self, "plasticity", STDP(w_min=0.0, w_max=self.w_max))
@@ -86,9 +89,11 @@ class TraversalParams:
         if self.period_steps < self.min_interval_steps:
             raise RankorderError(f"traversal network contact_period ({self.contact_period} s) is shorter than the "
                                  f"{self.min_interval_steps * self.dt:g} s a packet needs to be paired and cleared")
-        if self.hold_steps <= self.period_steps:
-            raise RankorderError(f"traversal network hold ({self.hold} s) must be longer than contact_period "
-                                 f"({self.contact_period} s)")
+
+        if self.rest_steps < 2 * self.settle_steps:
+            raise RankorderError(f"traversal network rest ({self.rest} s) must be at least "
+                                 f"{2 * self.settle_steps * self.dt:g} s: a traversal's last packet is settled and "
+                                 f"forgotten within it")
 
     @property
     def period_steps(self) -> int:
@@ -105,13 +110,8 @@ class TraversalParams:
         return 2 * self.slots - 1
 
     @property
-    def hold_steps(self) -> int:
-        return int(round(self.hold / self.dt))
-
-    @property
-    def hold_leak(self) -> float:
-        """``dv`` of the latches: a stored 1 decays to 1/2 (below the release threshold) in ``hold``."""
-        return 1.0 - 0.5 ** (1.0 / self.hold_steps)
+    def rest_steps(self) -> int:
+        return int(round(self.rest / self.dt))
 
     @property
     def s_max(self) -> float:
@@ -183,7 +183,7 @@ def _populations(p: TraversalParams) -> list[LIF]:
     n, L, K, C = p.n_features, p.levels, p.slots, p.n_classes
     pops = [LIF("features", n, **RELAY), LIF("echo", ECHO * n, **RELAY), LIF("onset", 1, **RELAY),
             LIF("tick", K, **RELAY), LIF("coinc", n * K, du=1.0, dv=1.0, vth=1.5),
-            LIF("hold", n * K, du=1.0, dv=p.hold_leak, vth=1.5),
+            LIF("hold", n * K, du=1.0, dv=0.0, vth=1.5),
             LIF("previous", n, **RELAY), LIF("teach", p.teachers, **RELAY, bias=-SILENT), LIF("flush", 1, **RELAY)]
     pops += [LIF(detector(c), n * L, du=1.0, dv=DETECTOR_LEAK, vth=p.gate) for c in range(C)]
     pops.append(LIF("accumulator", C, du=1.0, dv=leak_from_lambda(p.lam, p.contact_period, p.dt),
@@ -209,7 +209,7 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
     slot = np.arange(n * K).reshape(n, K)           # hold / coinc index of (feature i, slot d)
     pops = _populations(p)
     inputs = (LatencyInput("contacts", n, contact_period=p.contact_period, tau_base=p.tau_base),
-              SpikeInput("readout", 1))
+              SpikeInput("readout", 1), SpikeInput("forget", 1))
     eye = np.eye(n, dtype=bool)
     stage = [np.zeros((ECHO * n, n), dtype=bool) for _ in range(ECHO)]   # echo stage s (1-based s + 1) -> feature
     for s_ in range(ECHO):
@@ -240,6 +240,11 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
         Projection("release", "tick", "hold", "explicit", 1.0, delay=1, mask=tick_to_slot),
         Projection("release_end", "tick", "hold", "explicit", 1.0, delay=2, sign="inhibitory", mask=tick_to_slot),
         Projection("replay", "hold", "previous", "explicit", 1.0, delay=1, mask=slot.reshape(-1, 1) // K == np.arange(n)),
+        # the end of a traversal: a release of every latch (the set ones fire and reset, the others get +1 - 1),
+        # and previous muted in the step their spikes arrive (at most K latches of one feature are set)
+        Projection("forget_release", "forget", "hold", "all_to_all", 1.0, delay=1),
+        Projection("forget_end", "forget", "hold", "all_to_all", 1.0, delay=2, sign="inhibitory"),
+        Projection("forget_mute", "forget", "previous", "all_to_all", float(K), delay=2, sign="inhibitory"),
         Projection("teach_in", "echo", "teach", "explicit", 1.0, delay=1,
                    mask=from_stage(2, np.kron(np.ones((1, p.teachers // n), dtype=bool), eye))),
         Projection("flush_in", "tick", "flush", "explicit", 1.0, delay=5, mask=_block(K, 1, [(K - 1, 0)])),
@@ -271,7 +276,7 @@ INT_KEYS = ("n_features", "n_classes", "contacts", "levels", "ramp")
 BOOL_KEYS = ("shared_teacher",)
 #: what a network file written before a key existed was built with
 EARLIER = {"ramp": 1, "shared_teacher": False}
-FLOAT_KEYS = ("contact_period", "hold", "tau_base", "w_init", "w_max", "lam")
+FLOAT_KEYS = ("contact_period", "rest", "tau_base", "w_init", "w_max", "lam")
 
 
 def params_of(net: Network) -> TraversalParams:
@@ -304,7 +309,12 @@ def jittered_onsets(shape: tuple[int, int], period: float, jitter: float, rng: n
     return np.concatenate([np.zeros((trials, 1)), np.cumsum(gaps, axis=1)], axis=1)
 
 
-def _onset_steps(p: TraversalParams, onsets, trials: int) -> np.ndarray:
+def check_onsets(net: Network, onsets, trials: int, what: str = "traversal") -> None:
+    """Refuse onsets (trials, contacts) the network cannot pair, naming the traversal (``what`` k) and the contact."""
+    _onset_steps(params_of(net), onsets, trials, what)
+
+
+def _onset_steps(p: TraversalParams, onsets, trials: int, what: str = "traversal") -> np.ndarray:
     """(trials, contacts) onset steps: ``round(onset / dt)``; regular ``t * period`` when ``onsets`` is None."""
     if onsets is None:
         return np.broadcast_to(np.arange(p.contacts) * p.period_steps, (trials, p.contacts))
@@ -313,10 +323,12 @@ def _onset_steps(p: TraversalParams, onsets, trials: int) -> np.ndarray:
     if o.shape != (trials, p.contacts) or not np.all(np.isfinite(o)) or np.any(o < 0):
         raise RankorderError(f"onsets must be (trials, {p.contacts}) finite times >= 0, got shape {o.shape}")
     steps = np.rint(o / p.dt).astype(np.int64)
-    short = np.diff(steps, axis=1) < p.min_interval_steps
-    if np.any(short):
-        raise RankorderError(f"onsets: contacts must be at least {p.min_interval_steps * p.dt:g} s apart, got "
-                             f"{np.diff(o, axis=1)[short].min():g} s")
+    short = np.argwhere(np.diff(steps, axis=1) < p.min_interval_steps)
+    if short.size:
+        b, t = (int(v) for v in short[0])
+        raise RankorderError(f"{what} {b}, contact {t + 1} comes {o[b, t + 1] - o[b, t]:g} s after contact {t}; "
+                             f"the network needs at least {p.min_interval_steps * p.dt:g} s between contacts "
+                             f"(2 K - 1 steps, docs/network.md)")
     return steps
 
 
@@ -342,18 +354,29 @@ def training_stimulus(net: Network, features: np.ndarray, onsets=None) -> tuple[
 
     ``features``: (traversals, contacts, n); ``onsets`` (traversals, contacts)
     seconds from each traversal's first contact (default: regular). A
-    traversal starts two ``hold`` intervals after the previous one's last
-    contact, so no latch still holds its last packet. Returns (stimulus, steps).
+    traversal starts ``rest`` + K steps after the previous one's last contact;
+    half way, ``forget`` clears the latches, so the next traversal's first
+    packet is not paired with the last one's. Returns (stimulus, steps).
     """
     p = params_of(net)
     x = _features(p, features, "training")
     rel = _onset_steps(p, onsets, x.shape[0])
-    span = rel[:, -1] + 2 * p.hold_steps + p.slots
+    span = rel[:, -1] + p.rest_steps + p.slots
     start = np.concatenate([[0], np.cumsum(span)[:-1]])
     steps = int(start[-1] + span[-1])
     flat = x.reshape(1, -1, p.n_features)
     raster = _raster(net, p, flat, (start[:, None] + rel).reshape(1, -1), steps)
-    return {"contacts": raster, "readout": np.zeros((1, steps, 1), dtype=bool)}, steps
+    stim = {"contacts": raster, "readout": np.zeros((1, steps, 1), dtype=bool)}
+    if _forgets(net):
+        forget = np.zeros((1, steps, 1), dtype=bool)
+        forget[0, start + rel[:, -1] + p.settle_steps + p.rest_steps // 2, 0] = True
+        stim["forget"] = forget
+    return stim, steps
+
+
+def _forgets(net: Network) -> bool:
+    """Whether ``net`` has the ``forget`` input (a network file from before it, with leaking latches, has not)."""
+    return any(i.name == "forget" for i in net.inputs)
 
 
 def test_stimulus(net: Network, features: np.ndarray, onsets=None) -> tuple[dict[str, np.ndarray], int]:
@@ -367,7 +390,10 @@ def test_stimulus(net: Network, features: np.ndarray, onsets=None) -> tuple[dict
     ramp_start = on[:, -1] + p.settle_steps
     steps = int(ramp_start.max()) + p.readout_steps
     ramp = np.arange(steps)[None, :] >= ramp_start[:, None]
-    return {"contacts": _raster(net, p, x, on, steps), "readout": ramp[:, :, None]}, steps
+    stim = {"contacts": _raster(net, p, x, on, steps), "readout": ramp[:, :, None]}
+    if _forgets(net):  # one traversal per trial, which starts from rest: nothing to forget
+        stim["forget"] = np.zeros((x.shape[0], steps, 1), dtype=bool)
+    return stim, steps
 
 
 def teacher_bias(net: Network, cls: int) -> dict[str, np.ndarray]:
