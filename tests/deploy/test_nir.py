@@ -73,7 +73,7 @@ def test_encoding_without_metadata_reads_back_the_same_network(trained):
         q = back.projection(pr.name)
         assert q.delay == pr.delay and q.sign == pr.sign
         np.testing.assert_allclose(q.weights * q.mask, pr.weights * pr.mask, rtol=1e-9)
-    assert [i.name for i in back.inputs] == ["input_contacts", "input_readout"]
+    assert [i.name for i in back.inputs] == ["input_contacts", "input_forget", "input_readout"]
 
 
 def test_export_names_inputs_and_output_and_says_what_a_consumer_will_not_see(trained, tmp_path, capsys):

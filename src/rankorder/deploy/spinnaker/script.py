@@ -87,7 +87,8 @@ def build(sim, net, trial):
         pop.record("spikes")
         pops[p["name"]] = pop
     for i in net["inputs"]:
-        times = trial["spike_times"].get(i["name"]) or [[] for _ in range(i["size"])]
+        times = trial["spike_times"].get(i["name"])
+        times = times if times and any(times) else []  # a silent input: sPyNNaker refuses a list of empty lists
         pops[i["name"]] = sim.Population(i["size"], sim.SpikeSourceArray(spike_times=times), label=i["name"])
     for pr in net["projections"]:
         if pr["connections"]:
