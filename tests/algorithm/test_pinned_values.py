@@ -46,3 +46,20 @@ def test_latency_raster_puts_the_encoder_example_on_rounded_steps():
     raster = latency_raster(LatencyInput("c", 4), x[None, None], 0.001)
     on = {int(i): int(k) for k, i in np.argwhere(raster[0])}
     assert on == {1: 0, 3: 3, 0: 7}
+
+
+def test_latency_displacement_is_speed_times_interval_along_each_move():
+    """v = 10, intervals 0.1 s and 0.25 s along 0 and 120 degrees: moves (1, 0) and 2.5 (-1/2, sqrt(3)/2), summed
+    from the first contact to (0, 0), (1, 0), (-0.25, 2.165). A factor on the decoded length (1.5 gives
+    (1.5, 0) at the second contact) or a swapped cos / sin moves these points."""
+    from rankorder.algorithm import LatencyDecoder
+    from rankorder.experiments.methods import latency_displacement
+    from rankorder.experiments.tasks import Traversals
+
+    steps = LatencyDecoder(10.0).decode_displacement([0.1, 0.25], [0.0, 2 * np.pi / 3])
+    np.testing.assert_allclose(steps, [[1.0, 0.0, 0.0], [-1.25, 2.5 * np.sqrt(3) / 2, 0.0]], atol=1e-12)
+    trav = Traversals(features=np.zeros((1, 3, 2)), locations=np.zeros((1, 3, 3)), onsets=np.array([[0.0, 0.1, 0.35]]),
+                      directions=np.array([[0.0, 2 * np.pi / 3]]), labels=np.zeros(1, int),
+                      arrangement=np.zeros(1, int), velocity=10.0)
+    np.testing.assert_allclose(latency_displacement(trav)[0], [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0],
+                                                               [-0.25, 2.5 * np.sqrt(3) / 2, 0.0]], atol=1e-12)

@@ -50,6 +50,20 @@ def test_traversal_onsets_are_path_length_over_velocity():
     assert np.allclose(M.latency_displacement(tr), tr.locations - tr.locations[:, :1])
 
 
+def test_latency_matcher_decides_as_the_coordinate_matcher_when_the_speed_is_exact():
+    """Straight moves at the commanded speed, in the x-y plane: the timing-decoded displacement is the true one,
+    so ``latency`` (fed the LatencyDecoder) and ``monty`` (fed the coordinates) decide alike, trial by trial. A
+    decoded length off by any factor (1.5 anywhere between the decoder and the matcher) breaks it."""
+    fam = tasks.make_family(8, arrangement="jitter", seed=2)
+    rng = np.random.default_rng(0)
+    train = tasks.traverse(fam, np.repeat(np.arange(8), 10), 6, rng, velocity_noise=0.0)
+    test = tasks.traverse(fam, np.repeat(np.arange(8), 20), 6, rng, velocity_noise=0.0)
+    assert np.all(test.locations[..., 2] == 0)
+    latency, monty = (M.decide(m, train, test)["pred"] for m in ("latency", "monty"))
+    assert np.array_equal(latency, monty)
+    assert np.mean(latency == test.labels) > 0.8  # 0.88 measured: the matcher works, not chance (1/8)
+
+
 def test_velocity_noise_breaks_the_decoder_by_the_speed_error():
     fam = tasks.make_family(5, arrangement="line", seed=2)
     tr = tasks.traverse(fam, np.arange(5), 6, np.random.default_rng(0), velocity_noise=0.3)

@@ -15,7 +15,7 @@ from rankorder import budget
 from rankorder.backends import get
 from rankorder.errors import RankorderError
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput, from_dict, load, save, to_dict
-from rankorder.traversal import training_stimulus, traversal_network
+from rankorder.traversal import training_stimulus, traversal_network, with_leaking_latches
 
 DATA = Path(__file__).parent / "data"
 
@@ -164,13 +164,7 @@ def test_schema_1_files_still_load():
     assert old.projection("d").synapses()[2].tolist() == [0.1, 0.2, 0.3]
     assert x.synapses()[0].tolist() == [0, 1, 1, 2] and x.synapses()[2].tolist() == [0.1, 0.3, 0.5, 0.8]
     back = load(DATA / "traversal-3x2-levels4-v1.json")
-    net = traversal_network(3, 2, levels=4, shared_teacher=False)
-    # as it was built then: latches that leak (a stored 1 falls to 1/2 in 150 steps), no forget input
-    net = dataclasses.replace(
-        net, populations=tuple(dataclasses.replace(q, dv=1 - 0.5 ** (1 / 150)) if q.name == "hold" else q
-                               for q in net.populations),
-        inputs=tuple(i for i in net.inputs if i.name != "forget"),
-        projections=tuple(q for q in net.projections if q.pre != "forget"))
+    net = with_leaking_latches(traversal_network(3, 2, levels=4, shared_teacher=False))  # as it was built then
     w = {p.name: p.weights * np.linspace(0.2, 0.9, p.weights.size).reshape(p.weights.shape)
          for p in net.plastic_projections}
     assert back == dataclasses.replace(net.with_weights(w), metadata=back.metadata)  # metadata: the builder's keys

@@ -37,6 +37,7 @@ silenced, ``flush`` is off, STDP on.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -270,6 +271,17 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
     meta = {"builder": "traversal_network", **{k: repr(getattr(p, k)) for k in FLOAT_KEYS + INT_KEYS + BOOL_KEYS}}
     return Network(tuple(pops), inputs, tuple(projs), Readout("accumulator", p.lam, p.contact_period),
                    dt=p.dt, name="traversal", metadata=tuple(meta.items()))
+
+
+def with_leaking_latches(net: Network, hold: float = 0.150) -> Network:
+    """``net`` in the form it had before its latches stopped leaking, for comparison: a stored 1 falls to 1/2 (below
+    the release threshold) ``hold`` seconds after it was set, and there is no ``forget`` input (the leak clears the
+    latches between training traversals, ``rest`` >= 2 ``hold``). Intervals longer than ``hold`` are not paired."""
+    dv = 1.0 - 0.5 ** (1.0 / round(check.positive(hold, "hold") / net.dt))
+    return dataclasses.replace(
+        net, populations=tuple(dataclasses.replace(q, dv=dv) if q.name == "hold" else q for q in net.populations),
+        inputs=tuple(i for i in net.inputs if i.name != "forget"),
+        projections=tuple(q for q in net.projections if q.pre != "forget"))
 
 
 INT_KEYS = ("n_features", "n_classes", "contacts", "levels", "ramp")
