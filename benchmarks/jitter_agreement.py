@@ -19,7 +19,8 @@ benchmarks/results/jitter_agreement.png is drawn from every row recorded.
 
     python benchmarks/jitter_agreement.py --network now --kinds fixed
     python benchmarks/jitter_agreement.py --network now --kinds lognormal,uniform
-    python benchmarks/jitter_agreement.py --network before --kinds fixed,lognormal,uniform
+    python benchmarks/jitter_agreement.py --network before --kinds fixed
+    python benchmarks/jitter_agreement.py --network before --kinds lognormal,uniform
 """
 
 from __future__ import annotations
@@ -102,14 +103,14 @@ def rows_for(network: str, kinds, seeds: int) -> list[dict]:
 def figure(rows: list[dict]) -> None:
     plt = common.pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8), gridspec_kw={"width_ratios": [3, 2]})
-    style = {"now": ("C0", "o", "latches that do not leak (now)"),
-             "before": ("C3", "s", "latches leaking over 150 ms (before)")}
+    style = {"before": ("C3", "s", "latches leaking over 150 ms (before)"),
+             "now": ("C0", "o", "latches that do not leak (now)")}  # now drawn last, on top
     for net, (color, marker, label) in style.items():
         fx = sorted((r for r in rows if r["network"] == net and r["kind"] == "fixed" and "refused" not in r),
                     key=lambda r: r["param"])
         if fx:
             a.plot([r["param"] * 1e3 for r in fx], [r["agreement_mean"] for r in fx], marker=marker, color=color,
-                   label=label)
+                   label=label, markersize=8 if net == "before" else 5)
             a.scatter([r["param"] * 1e3 for r in fx], [r["agreement_min"] for r in fx], marker="_", color=color)
     refused = [r["param"] * 1e3 for r in rows if r["kind"] == "fixed" and "refused" in r]
     if refused:
@@ -146,7 +147,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--network", choices=("now", "before"), default="now")
     ap.add_argument("--kinds", default="fixed,lognormal,uniform")
+    ap.add_argument("--figure-only", action="store_true", help="redraw the figure from the recorded rows")
     a = ap.parse_args(argv)
+    if a.figure_only:
+        out = json.loads((common.RESULTS / "jitter_agreement.json").read_text())
+        figure(out["rows"])
+        return out
     kinds = [k for k in a.kinds.split(",") if k]
     path = common.RESULTS / "jitter_agreement.json"
     old = json.loads(path.read_text()) if path.exists() else {}

@@ -44,6 +44,9 @@ def test_reproduce_writes_report(tmp_path):
     (["experiment", "traversal", "--backend", "nope"], "backend"),
     (["experiment", "traversal", "--sigma", "-1"], "sigma"),
     (["experiment", "nope"], "No such command"),
+    (["experiment", "traversal", "--backend", "numpy", "--contact-interval", "0.005", "--trials", "2", "--train", "2"],
+     "training traversal 0, contact 1 comes 0.005 s after contact 0; the network needs at least 0.021 s"),
+    (["experiment", "traversal", "--contact-interval", "0"], "contact_interval"),
 ])
 def test_user_mistakes_exit_2_with_one_line(args, fragment, tmp_path):
     p = rankorder(*args, "--out", str(tmp_path)) if args[1] != "nope" else rankorder(*args)
