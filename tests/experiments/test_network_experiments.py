@@ -97,6 +97,7 @@ def test_forget_ends_a_training_traversal_without_a_replay():
     ``previous`` muted, so each traversal replays its own packets 1 .. k-1 and nothing else."""
     from rankorder import backends
     from rankorder import traversal as tv
+    from rankorder.errors import RankorderError
 
     net = tv.traversal_network(3, 2)
     x = np.array([[[0.9, 0.2, 0.15], [0.2, 0.8, 0.3], [0.15, 0.2, 0.9]], [[0.15, 0.2, 0.9], [0.2, 0.8, 0.3],
@@ -114,6 +115,9 @@ def test_forget_ends_a_training_traversal_without_a_replay():
     want = {(int(k - onsets[t - 1] + onsets[t] + 5), int(i)) for t in (1, 2, 4, 5)
             for _, k, i in contacts if onsets[t - 1] <= k < onsets[t - 1] + 11}
     assert _previous_spikes(r) == want
+    with pytest.raises(RankorderError, match=r"rest \(0.041 s\) must be at least 0.042 s"):
+        tv.TraversalParams(3, 2, rest=0.041)  # 2 (K + 10) steps: the last packet settles, then forget
+    assert tv.TraversalParams(3, 2, rest=0.042).rest_steps == 42
 
 
 @pytest.mark.slow

@@ -90,7 +90,6 @@ class TraversalParams:
         if self.period_steps < self.min_interval_steps:
             raise RankorderError(f"traversal network contact_period ({self.contact_period} s) is shorter than the "
                                  f"{self.min_interval_steps * self.dt:g} s a packet needs to be paired and cleared")
-
         if self.rest_steps < 2 * self.settle_steps:
             raise RankorderError(f"traversal network rest ({self.rest} s) must be at least "
                                  f"{2 * self.settle_steps * self.dt:g} s: a traversal's last packet is settled and "
