@@ -6,42 +6,60 @@
                            as ``LearningDense`` with their ``Loihi2FLearningRule``, every parameter's
                            quantisation error, and a sha256 for every other file;
 ``OUT/resources.json``     neurons, synapses and synaptic memory per core against Loihi 2's limits;
-``OUT/load_bundle.py``     checks the bundle and runs it (``rankorder/deploy/loihi2/loader.py``);
-``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``);
-``OUT/loihi2_formats.py``  Loihi 2's number formats (``formats.py``), which the loader checks against.
+``OUT/load_bundle.py``     checks the bundle and runs it (``rankorder/deploy/loihi2/loader.py``, with Loihi 2's
+                           number formats, ``formats.FIELDS``, written into it: ``loader_source``);
+``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``).
 
-No pickle is written: the manifest is plain JSON.
+No pickle is written: the manifest is plain JSON. ``rankorder check OUT`` (``checking.py``) checks a bundle with
+rankorder's own code and limits.
 """
 
 from __future__ import annotations
 
 import hashlib
-import shutil
 from pathlib import Path
 
 from rankorder.backends.lava import spec as S
-from rankorder.deploy.loihi2.limits import check, resources
-from rankorder.deploy.loihi2.loader import FILES, FORMAT, VERSION
+from rankorder.deploy.loihi2 import loader, schema
+from rankorder.deploy.loihi2.limits import check
+from rankorder.deploy.loihi2.schema import FILES, FORMAT, VERSION
 from rankorder.errors import RankorderError
 from rankorder.fixed_point import formats
 from rankorder.fixed_point.quantise import quantise
 from rankorder.io import atomic_write, write_json
 from rankorder.model import Network
 
-COPIED = {"load_bundle.py": Path(__file__).with_name("loader.py"),
-          "lava_graph.py": Path(S.__file__).with_name("graph.py"),
-          "loihi2_formats.py": Path(formats.__file__)}
+IMPORT_LINE = "from rankorder.deploy.loihi2.schema import BundleError, check, read"
+BODY_MARK = "# --- load_bundle.py holds this file from here on ---\n"
+FIELDS_LINE = "\nFIELDS = None\n"
 
 
-def manifest(network: Network, source=None) -> dict:
+def loader_source() -> bytes:
+    """``load_bundle.py``: the loader with the check (``schema.py`` from its marker line on) in place of its import,
+    and rankorder's format table (``formats.FIELDS``) in place of ``FIELDS = None``: one file, needing no other."""
+    text = Path(loader.__file__).read_text(encoding="utf-8")
+    body = Path(schema.__file__).read_text(encoding="utf-8").split(BODY_MARK)
+    lines = [line for line in text.splitlines(keepends=True) if line.startswith(IMPORT_LINE)]
+    if len(lines) != 1 or len(body) != 2 or body[1].count(FIELDS_LINE) != 1:
+        raise AssertionError("loader.py must import schema.py in one line, schema.py hold its marker and FIELDS once")
+    table = "".join(f"    {k!r}: {tuple(v)!r},\n" for k, v in formats.FIELDS.items())
+    check = body[1].replace(FIELDS_LINE, f"\nFIELDS = {{\n{table}}}\n")
+    return text.replace(lines[0], check).encode("utf-8")
+
+
+def graph_source() -> bytes:
+    return Path(S.__file__).with_name("graph.py").read_bytes()
+
+
+WRITTEN = {"load_bundle.py": loader_source, "lava_graph.py": graph_source}
+
+
+def manifest(network: Network, source=None, q=None) -> dict:
     net = network
     reason = S.refusal(net, "fixed")
     if reason:
         raise RankorderError(f"loihi2 bundle: {reason}")
-    q = quantise(net)
-    for name, qp in q.projs.items():
-        if abs(qp.weights).max(initial=0) > formats.MAX_WEIGHT:
-            raise RankorderError(f"projection {name!r}: a weight needs more than weight_bits = {formats.WEIGHT_BITS}")
+    q = q or quantise(net)
     trained = source is not None and Path(source).is_dir()
     return {"format": FORMAT, "version": VERSION, "network": net.name, "dt": net.dt,
             "source": None if source is None else str(source), "trained_weights": trained,
@@ -60,11 +78,15 @@ def export(network: Network, out, source=None) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RankorderError(f"--out {str(out)!r} exists and is not a directory")
-    report = check(network, resources(network))
-    m = manifest(network, source)
+    reason = S.refusal(network, "fixed")
+    if reason:
+        raise RankorderError(f"loihi2 bundle: {reason}")
+    q = quantise(network)
+    report = check(network, q=q)
+    m = manifest(network, source, q)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "resources.json", report)
-    for name, src in COPIED.items():
-        atomic_write(out / name, lambda tmp, src=src: shutil.copyfile(src, tmp))
+    for name, source_of in WRITTEN.items():
+        atomic_write(out / name, lambda tmp, data=source_of(): Path(tmp).write_bytes(data))
     m["files"] = {name: hashlib.sha256((out / name).read_bytes()).hexdigest() for name in FILES}
     return write_json(out / "manifest.json", m)

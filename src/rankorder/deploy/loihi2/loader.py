@@ -1,9 +1,8 @@
 """Check a rankorder Loihi 2 bundle, rebuild its stock-process graph from manifest.json, and run trials.
 
 Standalone: ``--check`` needs only Python; running needs numpy and lava-nc, never rankorder. The bundle carries this
-file as ``load_bundle.py``, the graph builder the ``lava`` backend simulates
-as ``lava_graph.py`` and Loihi 2's number formats as ``loihi2_formats.py``;
-manifest.json lists a sha256 for each of them and for resources.json.
+file as ``load_bundle.py``, with Loihi 2's limits written into it at export (``FIELDS``), and the graph builder the
+``lava`` backend simulates as ``lava_graph.py``; manifest.json lists a sha256 for each of them and for resources.json.
 
     python load_bundle.py BUNDLE --check
     python load_bundle.py BUNDLE --stimulus STIM.npz --steps N --out SPIKES.npz [--learn]
@@ -15,134 +14,25 @@ after another with on-chip learning (``LearningDense``), the trained weights
 as the start, and the learned weights are written too. ``SPIKES.npz`` maps
 every population to its raster ``(trials, steps, size)``. A bad bundle or
 argument: one line ``load_bundle: error: ...`` and exit 2.
+
+The check (``rankorder/deploy/loihi2/schema.py``, which export writes into this file with the limits) reads every
+file as a regular file inside the bundle (no symbolic link), bounds the manifest's size and nesting before parsing
+it, validates the whole manifest against a schema before it uses any field, and imports nothing from the bundle. It
+guards against a damaged or mis-edited bundle; it cannot guard against whoever can rewrite this file (``rankorder
+check BUNDLE`` can: docs/reliability.md, "Threat model").
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
-import importlib.util
-import json
 import os
 import signal
 import sys
+import types
 from pathlib import Path
 
-FORMAT = "rankorder/loihi2-bundle"
-VERSION = 2
-FILES = ("load_bundle.py", "lava_graph.py", "loihi2_formats.py", "resources.json")
-
-
-class BundleError(Exception):
-    pass
-
-
-def _module(bundle: Path, name: str):
-    spec = importlib.util.spec_from_file_location(name, bundle / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-class _Checker:
-    def __init__(self, F):
-        self.F = F
-
-    def int_in(self, where: str, value, lo: int, hi: int, what: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise BundleError(f"manifest.json: {where} = {value!r}: {what} must be an integer")
-        if not lo <= value <= hi:
-            raise BundleError(f"manifest.json: {where} = {value}: outside {what} {lo}..{hi}")
-        return value
-
-    def ints(self, where: str, values, shape: tuple, lo: int, hi: int, what: str) -> None:
-        """A nested list of ``shape`` whose every entry is an integer in lo..hi."""
-        if not isinstance(values, list) or len(values) != shape[0]:
-            got = len(values) if isinstance(values, list) else type(values).__name__
-            raise BundleError(f"manifest.json: {where}: {got} entries, expected {shape[0]}")
-        for i, v in enumerate(values):
-            if len(shape) > 1:
-                self.ints(f"{where}[{i}]", v, shape[1:], lo, hi, what)
-            else:
-                self.int_in(f"{where}[{i}]", v, lo, hi, what)
-
-
-def check(bundle) -> dict:
-    """The manifest, every file's sha256 and every value against Loihi 2's limits; raises BundleError."""
-    bundle = Path(bundle)
-    try:
-        m = json.loads((bundle / "manifest.json").read_text())
-    except (OSError, ValueError) as e:
-        raise BundleError(f"manifest.json: cannot be read as JSON ({e})") from None
-    if not isinstance(m, dict) or m.get("format") != FORMAT:
-        raise BundleError(f"manifest.json: format = {m.get('format') if isinstance(m, dict) else m!r}, "
-                          f"expected {FORMAT!r}")
-    if m.get("version") != VERSION:
-        raise BundleError(f"manifest.json: version = {m.get('version')!r}, this loader reads version {VERSION}")
-    files = m.get("files")
-    if not isinstance(files, dict) or set(files) != set(FILES):
-        raise BundleError(f"manifest.json: files = {sorted(files) if isinstance(files, dict) else files!r}, "
-                          f"expected a sha256 for each of {list(FILES)}")
-    for name, digest in files.items():
-        if not (bundle / name).is_file():
-            raise BundleError(f"{name}: missing (listed in manifest.json files)")
-        if sha256(bundle / name) != digest:
-            raise BundleError(f"{name}: sha256 {sha256(bundle / name)} differs from manifest.json files[{name!r}]")
-    F = _module(bundle, "loihi2_formats")
-    c = _Checker(F)
-    g = m.get("graph")
-    if not isinstance(g, dict) or g.get("precision") != "fixed":
-        raise BundleError("manifest.json: graph.precision must be 'fixed' (Loihi 2 runs fixed point)")
-    sizes = {}
-    for k, i in enumerate(g["inputs"]):
-        sizes[i["name"]] = c.int_in(f"graph.inputs[{k}].size", i["size"], 1, F.MAX_NEURONS, "a population size")
-    for k, p in enumerate(g["populations"]):
-        w = f"graph.populations[{k}] {p['name']!r}"
-        n = sizes[p["name"]] = c.int_in(f"{w}.size", p["size"], 1, F.MAX_NEURONS, "a population size")
-        c.int_in(f"{w}.du", p["du"], 0, F.DECAY_UNITY - 1, "the 12-bit decay du")
-        c.int_in(f"{w}.dv", p["dv"], 0, F.DECAY_UNITY - 1, "the 12-bit decay dv")
-        c.int_in(f"{w}.vth", p["vth"], 0, F.MAX_VTH, "the 17-bit threshold (24-bit state after << 6)")
-        c.ints(f"{w}.bias_mant", p["bias_mant"], (n,), -F.MAX_BIAS_MANT, F.MAX_BIAS_MANT, "the 13-bit bias mantissa")
-        c.ints(f"{w}.bias_exp", p["bias_exp"], (n,), 0, F.BIAS_EXP_MAX, "the 3-bit bias exponent")
-        process = p.get("process")
-        if process not in ("LIF", "LIFReset"):
-            raise BundleError(f"manifest.json: {w}.process = {process!r}: expected 'LIF' or 'LIFReset' (fixed "
-                              f"point has no LIFRefractory)")
-        if process == "LIFReset":
-            ri = c.int_in(f"{w}.reset_interval", p["reset_interval"], 1, F.MAX_RESET_INTERVAL,
-                          "LIFReset's reset interval")
-            c.int_in(f"{w}.reset_offset", p["reset_offset"], 0, ri - 1, "LIFReset's reset offset")
-        else:
-            c.int_in(f"{w}.reset_interval", p["reset_interval"], 0, 0, "a LIF's reset interval (none)")
-        c.int_in(f"{w}.refractory", p["refractory"], 0, 0, "a fixed-point refractory period (none)")
-    for k, pr in enumerate(g["projections"]):
-        w = f"graph.projections[{k}] {pr['name']!r}"
-        for end in ("pre", "post"):
-            if pr[end] not in sizes or (end == "post" and pr[end] in [i["name"] for i in g["inputs"]]):
-                raise BundleError(f"manifest.json: {w}.{end} = {pr[end]!r}: no such population")
-        d = c.int_in(f"{w}.delay", pr["delay"], 1, F.DELAY_MAX, "Loihi 2's delay range (steps)")
-        c.int_in(f"{w}.weight_exp", pr["weight_exp"], *F.WEIGHT_EXP_RANGE, "the weight exponent range")
-        learn = pr.get("learning")
-        lo = 0 if learn else -F.MAX_WEIGHT
-        c.ints(f"{w}.weights", pr["weights"], (sizes[pr["post"]], sizes[pr["pre"]]), lo, F.MAX_WEIGHT,
-               "the 8-bit weight mantissa")
-        want = "LearningDense" if learn else "Dense" if d == 1 else "DelayDense"
-        if pr.get("process") != want:
-            raise BundleError(f"manifest.json: {w}.process = {pr.get('process')!r}, expected {want!r}")
-        if learn:
-            if d != 1:
-                raise BundleError(f"manifest.json: {w}.delay = {d}: LearningDense has no delay (1 only)")
-            for t in ("x1_impulse", "y1_impulse"):
-                c.int_in(f"{w}.learning.{t}", learn[t], 0, F.MAX_TRACE, "the 7-bit trace impulse")
-            for t in ("x1_tau", "y1_tau"):
-                c.int_in(f"{w}.learning.{t}", learn[t], 1, (1 << F.TRACE_TAU_BITS) - 1, "the 8-bit trace decay")
-            if not isinstance(learn.get("dw"), str):
-                raise BundleError(f"manifest.json: {w}.learning.dw = {learn.get('dw')!r}: a learning-rule string")
-    return m
+from rankorder.deploy.loihi2.schema import BundleError, check, read  # export writes schema.py in place of this line
 
 
 def _stimulus(m: dict, path: str, steps: int) -> tuple[dict, int]:
@@ -169,13 +59,25 @@ def _stimulus(m: dict, path: str, steps: int) -> tuple[dict, int]:
     return out, trials or 1
 
 
-def run(bundle, stimulus: dict, steps: int, trials: int, learn: bool = False, copies: int = 32):
+def _graph_module(bundle: Path, m: dict):
+    """lava_graph.py, from the bytes whose sha256 the manifest lists (read once: no file swapped in between)."""
+    data = read(bundle, "lava_graph.py")
+    if hashlib.sha256(data).hexdigest() != m["files"]["lava_graph.py"]:
+        raise BundleError("lava_graph.py: changed since the check")
+    mod = types.ModuleType("lava_graph")
+    mod.__file__ = str(bundle / "lava_graph.py")
+    sys.modules["lava_graph"] = mod
+    exec(compile(data, mod.__file__, "exec"), mod.__dict__)
+    return mod
+
+
+def run(bundle, stimulus: dict, steps: int, trials: int, learn: bool = False, copies: int = 32, m=None):
     """Every trial from rest in one runtime: (population -> (trials, steps, size) bool, learned weights)."""
     import numpy as np
 
     bundle = Path(bundle)
-    m = check(bundle)
-    G = _module(bundle, "lava_graph")
+    m = m or check(bundle)
+    G = _graph_module(bundle, m)
     spec = m["graph"]
     plastic = [p["name"] for p in spec["projections"] if p.get("learning")]
     B = 1 if learn else max(1, min(int(copies), trials))
@@ -226,9 +128,9 @@ def main(argv=None) -> int:
             raise BundleError(f"--steps and --copies must be >= 1, got {a.steps}, {a.copies}")
         m = check(a.bundle)
         stim, trials = _stimulus(m, a.stimulus, a.steps)
-        spikes, learned = run(a.bundle, stim, a.steps, trials, learn=a.learn, copies=a.copies)
+        spikes, learned = run(a.bundle, stim, a.steps, trials, learn=a.learn, copies=a.copies, m=m)
     except BundleError as e:
-        print(f"load_bundle: error: {e}", file=sys.stderr)
+        print(f"load_bundle: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("load_bundle: interrupted (Lava runtime stopped)", file=sys.stderr)
