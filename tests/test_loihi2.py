@@ -114,7 +114,7 @@ def test_bundle_round_trip_in_a_fresh_process(tmp_path):
     g = m["graph"]
     assert m["trained_weights"] and {e["name"] for e in g["projections"]} == {pr.name for pr in trained.projections}
     assert {e["process"] for e in g["projections"] if e["name"].startswith("order_")} == {"LearningDense"}
-    assert set(m["files"]) == {"load_bundle.py", "lava_graph.py", "loihi2_formats.py", "resources.json"}
+    assert set(m["files"]) == {"load_bundle.py", "lava_graph.py", "resources.json"}
     res = json.loads((bundle / "resources.json").read_text())
     assert res["total"]["neurons"] == sum(p.size for p in trained.populations)
     assert res["total"]["synapses"] == sum(pr.n_synapses for pr in trained.projections)
@@ -218,7 +218,7 @@ def _assert_refused(net, edit, fragment, tmp_path):
     assert not (tmp_path / "o.npz").exists()
 
 
-@pytest.mark.parametrize("name", ["load_bundle.py", "lava_graph.py", "loihi2_formats.py", "resources.json"])
+@pytest.mark.parametrize("name", ["load_bundle.py", "lava_graph.py", "resources.json"])
 def test_a_changed_byte_in_any_listed_file_fails_the_check(tmp_path, name):
     bundle = export(traversal_network(3, 2, levels=8), tmp_path / "b").parent
     assert _load(bundle, "--check").returncode == 0
@@ -261,7 +261,7 @@ def test_interrupted_load_leaves_no_lava_worker(tmp_path):
     (lambda: Network((LIF("loud", 1, du=1.0, dv=1.0, vth=1.0),), (SpikeInput("in", 2),),
                      (Projection("p", "in", "loud", "all_to_all", 1e8),)), "population 'loud'.*weight_bits"),
     (lambda: Network((LIF("slow", 1, du=1.0, dv=1.0, vth=1.0),), (SpikeInput("in", 1),),
-                     (Projection("p", "in", "slow", "all_to_all", 1.0, delay=64),)), "max_delay_steps"),
+                     (Projection("p", "in", "slow", "all_to_all", 1.0, delay=65),)), "max_delay_steps"),
 ])
 def test_over_limit_network_fails_export_naming_the_limit(tmp_path, net, fragment):
     with pytest.raises(RankorderError, match=fragment):

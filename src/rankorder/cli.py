@@ -13,7 +13,8 @@ from typing import Optional
 
 import typer
 
-from rankorder.commands import backends, conformance, export, importing, monty, network, predictions, report
+from rankorder.commands import (backends, check, conformance, export, importing, monty, network, predictions,
+                                report)
 from rankorder.commands.options import (BACKEND, JSON, NOISE_MODEL, ONSET_JITTER, OUT, PRECISION, PROGRESS, SEED,
                                         SIMULATOR, TARGET, TIMING, TRAIN, TRIALS, _count, _out_dir)
 from rankorder.errors import RankorderError
@@ -122,7 +123,7 @@ def reproduce(out: Path = typer.Option(Path("results"), "--out", callback=_out_d
 
 
 #: the command modules, after the commands above; each adds its own with ``register(app, experiment_app)``
-COMMANDS = (backends, conformance, export, importing, monty, network, predictions, report)
+COMMANDS = (backends, check, conformance, export, importing, monty, network, predictions, report)
 for _module in COMMANDS:
     _module.register(app, experiment_app)
 

@@ -6,6 +6,7 @@ Each target is a module of :mod:`rankorder.deploy` exposing
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 from pathlib import Path
 
@@ -44,7 +45,10 @@ def export(source: Path = typer.Argument(..., help="A network file or a run dire
     with runs.staging(out) as tmp:
         tmp = tmp.resolve()  # absolute: a writer may run a tool in another working directory
         written = Path(module.export(net, tmp, source=source, **_options(target, net)))
-    typer.echo(f"wrote {out / written.relative_to(tmp) if written.is_relative_to(tmp) else written}")
+    final = out / written.relative_to(tmp) if written.is_relative_to(tmp) else written
+    typer.echo(f"wrote {final}")
+    if target == "loihi2":  # to keep apart from the bundle: `rankorder check OUT --sha256 HEX` verifies against it
+        typer.echo(f"{final.name} sha256 {hashlib.sha256(final.read_bytes()).hexdigest()}")
 
 
 def _options(target: str, net) -> dict:

@@ -119,7 +119,7 @@ POPULATION = {"name": "str", "size": ("int", "size"), "process": "str", "du": ("
               "vth": ("int", "vth"), "bias_mant": [("int", "bias_mant")], "bias_exp": [("int", "bias_exp")],
               "reset_interval": ("int", "nat"), "reset_offset": ("int", "nat"), "refractory": ("int", "nat")}
 PROJECTION = {"name": "str", "pre": "str", "post": "str", "process": "str", "delay": ("int", "delay"),
-              "weight_exp": ("int", "weight_exp"), "weights": [[("int", None)]], "learning": ("opt", LEARNING)}
+              "weight_exp": ("int", "weight_exp"), "weights": [[("int", "weights")]], "learning": ("opt", LEARNING)}
 MANIFEST = {"format": "str", "version": ("int", None), "network": "str", "dt": "pos", "source": ("opt", "str"),
             "trained_weights": "bool",
             "graph": {"precision": "str", "inputs": [{"name": "str", "size": ("int", "size")}],
@@ -172,7 +172,7 @@ def validate(value, schema, where: str, fields: dict, name: str = "manifest.json
             validate(value, schema[1], where, fields, name)
     elif schema[0] == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            bad(f"{fields[schema[1]][4] if schema[1] in fields else 'an integer'} must be an integer")
+            bad(f"{fields[schema[1]][4] + ' ' if schema[1] in fields else ''}must be an integer")
         if schema[1] == "nat" and value < 0:
             bad("must be >= 0")
         if schema[1] in fields and not fields[schema[1]][2] <= value <= fields[schema[1]][3]:
