@@ -73,7 +73,7 @@ def manifests(draw) -> str:
             else:
                 parent[key] = [parent[key]] if op == "wrap" else draw(SCALAR if op == "scalar" else corpus.junk)
     text = json.dumps(doc)
-    edit = draw(st.sampled_from(["none", "none", "truncate", "bigint", "deep", "garble", "nan"]))
+    edit = draw(st.sampled_from(["none"] * 6 + ["truncate", "bigint", "deep", "garble", "nan"]))
     if edit == "truncate":
         text = text[:draw(st.integers(0, len(text)))]
     elif edit == "bigint":
