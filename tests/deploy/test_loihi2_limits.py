@@ -164,3 +164,18 @@ def test_the_reset_interval_is_checked_at_its_table_range(tmp_path):
     _pop(m)["reset_interval"] = f.hi + 1
     write(b, m)
     refused_by_both(b, f"reset_interval = {f.hi + 1}: outside {f.what} {f.lo}..{f.hi}")
+
+
+def test_the_longest_delay_runs_on_lavas_delaydense_as_on_the_reference():
+    """max_delay_steps = 64 is DelayDense delays = 63, the most its 6 bits hold: the spike arrives 64 steps on."""
+    pytest.importorskip("lava")
+    from rankorder import backends
+
+    net = Network((LIF("hub", 1, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 1),),
+                  (Projection("p", "in", "hub", "all_to_all", 1.0, delay=formats.DELAY_MAX),))
+    limits.check(net)
+    stim = np.zeros((1, 80, 1), bool)
+    stim[0, 3, 0] = True
+    ref = backends.get("numpy").compile(net, precision="fixed").run(80, {"in": stim})
+    lava = backends.get("lava").compile(net, precision="fixed").run(80, {"in": stim})
+    assert ref.spike_set() == lava.spike_set() and ("hub", 0, 3 + 64, 0) in ref.spike_set()
