@@ -31,17 +31,19 @@ from rankorder.model import Network
 
 IMPORT_LINE = "from rankorder.deploy.loihi2.schema import BundleError, check, read"
 BODY_MARK = "# --- load_bundle.py holds this file from here on ---\n"
-FIELDS_LINE = "\nFIELDS = None\n"
+FIELDS_LINE = "\nfrom rankorder.fixed_point.formats import FIELDS\n"
 
 
 def loader_source() -> bytes:
     """``load_bundle.py``: the loader with the check (``schema.py`` from its marker line on) in place of its import,
-    and rankorder's format table (``formats.FIELDS``) in place of ``FIELDS = None``: one file, needing no other."""
+    and rankorder's format table (``formats.FIELDS``) in place of the check's import of it: one file, needing no
+    other."""
     text = Path(loader.__file__).read_text(encoding="utf-8")
     body = Path(schema.__file__).read_text(encoding="utf-8").split(BODY_MARK)
     lines = [line for line in text.splitlines(keepends=True) if line.startswith(IMPORT_LINE)]
     if len(lines) != 1 or len(body) != 2 or body[1].count(FIELDS_LINE) != 1:
-        raise AssertionError("loader.py must import schema.py in one line, schema.py hold its marker and FIELDS once")
+        raise AssertionError("loader.py must import schema.py in one line, schema.py hold its marker and import "
+                             "FIELDS once")
     table = "".join(f"    {k!r}: {tuple(v)!r},\n" for k, v in formats.FIELDS.items())
     check = body[1].replace(FIELDS_LINE, f"\nFIELDS = {{\n{table}}}\n")
     return text.replace(lines[0], check).encode("utf-8")

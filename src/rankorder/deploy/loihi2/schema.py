@@ -23,9 +23,9 @@ FILES = ("load_bundle.py", "lava_graph.py", "resources.json")
 MAX_BYTES = 1 << 31      # a file of the bundle
 MAX_DEPTH = 16           # JSON nesting (the manifest needs 6)
 MAX_DIGITS = 24          # an integer literal
-#: Loihi 2's formats, name -> (bits, signed, lo, hi, what): rankorder.fixed_point.formats.FIELDS, written here at
-#: export (rankorder/deploy/loihi2/bundle.py); None in rankorder's template of this file.
-FIELDS = None
+#: Loihi 2's formats, name -> (bits, signed, lo, hi, what): export writes the table in place of this import
+#: (rankorder/deploy/loihi2/bundle.py)
+from rankorder.fixed_point.formats import FIELDS
 
 
 class BundleError(Exception):
@@ -292,9 +292,6 @@ def check(bundle, fields: dict | None = None, digests: dict | None = None) -> di
     ``FIELDS`` unless given); raises BundleError. Nothing of the bundle is imported. ``digests``, if given, gets
     the sha256 of every file read, manifest.json's too."""
     F = FIELDS if fields is None else fields
-    if F is None:
-        raise BundleError("this loader has no limits written into it: it is rankorder's template; use a bundle's "
-                          "load_bundle.py")
     bundle = Path(bundle)
     _no_links(bundle)
     data = read(bundle, "manifest.json")
