@@ -288,3 +288,59 @@ def test_the_loader_carries_rankorders_table_and_needs_no_other_file(bundle):
     table = next(n for n in ast.parse(text).body if isinstance(n, ast.Assign) and n.targets[0].id == "FIELDS")
     assert ast.literal_eval(table.value) == {k: tuple(v) for k, v in formats.FIELDS.items()}
     assert "import rankorder" not in text and "from rankorder" not in text
+
+
+def _text(edit):
+    def f(b):
+        write(b, None, edit((b / "manifest.json").read_text()))
+    return f
+
+
+def _edit(edit):
+    def f(b):
+        m = manifest(b)
+        edit(m)
+        write(b, m)
+    return f
+
+
+@pytest.mark.parametrize("tamper, fragment", [
+    (lambda b: (b / "lava_graph.py").unlink(), "lava_graph.py: cannot be read (No such file or directory)"),
+    (_text(lambda t: t.replace('"format": ', '"network": "x", "format": ', 1)), "field 'network' given twice"),
+    (_text(lambda t: t.replace('"dt": 0.001', '"dt": ' + "1" * 25, 1)), "an integer of 25 digits (at most 24)"),
+    (_text(lambda t: t.replace('"dt": 0.001', '"dt": 1e999', 1)), "1e999 is not a finite number"),
+    (_text(lambda t: t[: len(t) // 2]), "manifest.json: not JSON ("),
+    (lambda b: (b / "manifest.json").write_bytes(b'{"format": "\xff"}'), "manifest.json: not UTF-8 (byte 12)"),
+    (_edit(lambda m: m.update(voltage_scale=[1.0])), "voltage_scale = [1.0]: expected an object of names"),
+    (_edit(lambda m: m.update(network=3)), "network = 3: expected a string"),
+    (_edit(lambda m: m.update(trained_weights=0)), "trained_weights = 0: expected true or false"),
+    (_edit(lambda m: m.update(dt=True)), "dt = True: expected a positive number"),
+    (_edit(lambda m: m["graph"].update(precision="floating")), "graph.precision must be 'fixed'"),
+    (_edit(lambda m: _pop(m)["bias_mant"].pop()), "'features'.bias_mant: 2 entries, expected 3"),
+    (_edit(lambda m: _pop(m).update(process="LIFRefractory")), "'features'.process = 'LIFRefractory': expected 'LIF'"),
+    (_edit(lambda m: _pop(m).update(reset_interval=4)), "'features'.reset_interval = 4: outside a LIF's reset"),
+    (_edit(lambda m: _pop(m).update(reset_offset=1)), "'features'.reset_offset = 1: outside a LIF's reset offset"),
+    (_edit(lambda m: _pop(m).update(refractory=2)), "'features'.refractory = 2: outside a fixed-point refractory"),
+    (_edit(lambda m: _proj(m, "store").update(process="Dense")), "'store'.process = 'Dense', expected 'DelayDense'"),
+    (_edit(lambda m: _proj(m, "order_0").update(delay=2)), "'order_0'.delay = 2: LearningDense has no delay"),
+    (_edit(lambda m: _proj(m, "order_0")["weights"].pop()), "'order_0'.weights: 23 entries, expected 24"),
+    (_edit(lambda m: _proj(m, "order_0").update(pre="ghost")), "'order_0'.pre = 'ghost': no such population"),
+    (_edit(lambda m: m.pop("format")), "format = None, expected 'rankorder/loihi2-bundle'"),
+])
+def test_each_refusal_of_the_check_fires(bundle, tamper, fragment):
+    tamper(bundle)
+    refused_by_both(bundle, fragment)
+
+
+def test_size_bound_missing_bundle_and_a_graph_changed_after_the_check(bundle, tmp_path):
+    from rankorder.deploy.loihi2 import loader, schema
+
+    with pytest.raises(schema.BundleError, match=r"manifest.json: \d+ bytes, more than 10"):
+        schema.read(bundle, "manifest.json", limit=10)
+    p = subprocess.run([sys.executable, str(bundle / "load_bundle.py"), str(tmp_path / "nowhere"), "--check"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "not a readable directory" in p.stderr and p.stderr.count("\n") == 1, p.stderr
+    m = schema.check(bundle)
+    m["files"]["lava_graph.py"] = "0" * 64
+    with pytest.raises(schema.BundleError, match="lava_graph.py: changed since the check"):
+        loader.run(bundle, {}, 5, 1, m=m)
