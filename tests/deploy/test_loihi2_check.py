@@ -344,3 +344,9 @@ def test_size_bound_missing_bundle_and_a_graph_changed_after_the_check(bundle, t
     m["files"]["lava_graph.py"] = "0" * 64
     with pytest.raises(schema.BundleError, match="lava_graph.py: changed since the check"):
         loader.run(bundle, {}, 5, 1, m=m)
+
+
+def test_a_manifest_too_large_for_the_memory_budget_is_refused_before_it_is_read(bundle):
+    code, out, err = corpus.run_cli(["--max-memory", "1M", "check", str(bundle)])
+    corpus.assert_refused_in_one_line(code, err, ["check", bundle])
+    assert "checking manifest.json of bundle" in err, err

@@ -15,11 +15,13 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+from rankorder import budget
 from rankorder.deploy.loihi2 import bundle as B
 from rankorder.deploy.loihi2 import limits
 from rankorder.deploy.loihi2 import schema
 from rankorder.errors import RankorderError
 from rankorder.fixed_point.formats import FIELDS
+from rankorder.io import JSON_EXPANSION
 
 _NAT = ("int", "nat")
 RESOURCES = {"populations": ("map", {k: _NAT for k in ("neurons", "synapses_in", "synaptic_memory_bytes", "max_fan_in",
@@ -51,6 +53,9 @@ def check_bundle(path) -> dict:
     try:
         if not bundle.is_dir():
             raise schema.BundleError("not a directory")
+        for name in ("manifest.json", "resources.json"):  # parsed JSON takes memory: refused first if it cannot fit
+            size = (bundle / name).lstat().st_size if (bundle / name).is_file() else 0
+            budget.check(f"checking {name} of bundle {str(bundle)!r} ({budget.human(size)})", JSON_EXPANSION * size)
         digests = {}
         m = schema.check(bundle, fields=FIELDS, digests=digests)
         for name, source_of in B.WRITTEN.items():

@@ -44,14 +44,16 @@ def read(bundle, name: str, limit: int = MAX_BYTES) -> bytes:
         st = os.fstat(f.fileno())
         if not stat.S_ISREG(st.st_mode):
             raise BundleError(f"{name}: not a regular file")
-        if st.st_size > limit:
-            raise BundleError(f"{name}: {st.st_size} bytes, more than {limit}")
-        return f.read(limit + 1)
+        data = f.read(limit + 1)
+        if max(st.st_size, len(data)) > limit:
+            raise BundleError(f"{name}: {max(st.st_size, len(data))} bytes, more than {limit}")
+        return data
 
 
 def _no_links(bundle: Path) -> None:
     try:
-        entries = sorted(os.scandir(bundle), key=lambda e: e.name)
+        with os.scandir(bundle) as it:
+            entries = sorted(it, key=lambda e: e.name)
     except OSError as e:
         raise BundleError(f"{bundle}: not a readable directory ({e.strerror})") from None
     for e in entries:
