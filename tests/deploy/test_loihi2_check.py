@@ -350,3 +350,14 @@ def test_a_manifest_too_large_for_the_memory_budget_is_refused_before_it_is_read
     code, out, err = corpus.run_cli(["--max-memory", "1M", "check", str(bundle)])
     corpus.assert_refused_in_one_line(code, err, ["check", bundle])
     assert "checking manifest.json of bundle" in err, err
+
+
+def test_export_runs_the_bundles_own_check_on_what_it_wrote(tmp_path, monkeypatch):
+    from rankorder.deploy.loihi2 import schema
+    from rankorder.errors import RankorderError
+
+    tight = dict(formats.FIELDS, du=formats.FIELDS["du"]._replace(hi=10))
+    monkeypatch.setattr(schema, "FIELDS", tight)
+    with pytest.raises(RankorderError, match=r"the bundle written fails its check: manifest.json: "
+                                             r"graph.populations\[0\] 'features'.du = 4095: outside"):
+        export(traversal_network(3, 2, levels=8), tmp_path / "b")

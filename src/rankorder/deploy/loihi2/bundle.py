@@ -91,4 +91,9 @@ def export(network: Network, out, source=None) -> Path:
     for name, source_of in WRITTEN.items():
         atomic_write(out / name, lambda tmp, data=source_of(): Path(tmp).write_bytes(data))
     m["files"] = {name: hashlib.sha256((out / name).read_bytes()).hexdigest() for name in FILES}
-    return write_json(out / "manifest.json", m)
+    written = write_json(out / "manifest.json", m)
+    try:  # the bundle's own check, as load_bundle.py will run it: export never hands over a bundle it refuses
+        schema.check(out)
+    except schema.BundleError as e:
+        raise RankorderError(f"loihi2 bundle: the bundle written fails its check: {e}") from None
+    return written
