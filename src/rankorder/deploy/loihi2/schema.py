@@ -23,8 +23,8 @@ FILES = ("load_bundle.py", "lava_graph.py", "resources.json")
 MAX_BYTES = 1 << 31      # a file of the bundle
 MAX_DEPTH = 16           # JSON nesting (the manifest needs 6)
 MAX_DIGITS = 24          # an integer literal
-#: Loihi 2's formats, name -> (bits, signed, lo, hi, what): export writes the table in place of this import
-#: (rankorder/deploy/loihi2/bundle.py)
+#: Loihi 2's formats, name -> (bits, signed, lo, hi, what): rankorder.fixed_point.formats.FIELDS, which export
+#: writes out here in place of the import (rankorder/deploy/loihi2/bundle.py, loader_source)
 from rankorder.fixed_point.formats import FIELDS
 
 
