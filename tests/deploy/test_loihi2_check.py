@@ -242,6 +242,8 @@ def _reset_bundle(tmp_path):
 
 @pytest.mark.parametrize("offset, ok", [(7, True), (8, False), (-1, False)])
 def test_the_reset_offset_bound_is_interval_minus_one(tmp_path, offset, ok):
+    """LIFReset's offset is 0..reset_interval - 1 in the loader's check: the bound turned ``reset_interval``
+    passes 8 and fails here; ``reset_interval - 2`` refuses 7; no lower bound passes -1."""
     b = _reset_bundle(tmp_path)
     m = manifest(b)
     _pop(m)["reset_offset"] = offset

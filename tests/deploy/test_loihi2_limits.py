@@ -43,7 +43,9 @@ def test_fan_in_is_charged_the_estimates_bits_per_synapse():
 
 @pytest.mark.parametrize("delay, ok", [(63, True), (64, True), (65, False)])
 def test_the_delay_limit_is_inclusive_and_lavas(delay, ok):
-    """DelayDense holds delays 0..63 (6 bit), a projection delay d being delays d - 1: 64 steps at most."""
+    """DelayDense holds delays 0..63 (6 bit), a projection delay d being delays d - 1: 64 steps at most. The bound
+    is inclusive: ``delay > max_delay_steps`` in ``limits.check`` turned ``>=`` refuses 64 and fails here, and a
+    bound one higher admits 65."""
     net = _one(1, delay=delay)
     if ok:
         limits.check(net)
