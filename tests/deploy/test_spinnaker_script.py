@@ -436,3 +436,18 @@ def test_the_script_stands_alone(bundle, tmp_path):
     p = subprocess.run([sys.executable, "-S", "-I", str(bundle / spinnaker.SCRIPT), "--map-only"], capture_output=True,
                        text=True, cwd=tmp_path, env=_env(tmp_path))
     assert _one_line(p).startswith(f"{NET}: projections[0].connections[0][0] (pre) = 999: outside 0..1")
+
+
+def test_rankorder_check_takes_a_spinnaker_bundle(bundle):
+    def check():
+        return subprocess.run([sys.executable, "-m", "rankorder", "check", str(bundle)], capture_output=True, text=True,
+                              timeout=300)
+
+    ok = check()
+    assert ok.returncode == 0, ok.stderr
+    name, change, said = CASES[next(iter(CASES))]
+    _edit(bundle, name, change)
+    bad = check()
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith("rankorder: error: spinnaker bundle")
+    assert lines[0].endswith(said)
