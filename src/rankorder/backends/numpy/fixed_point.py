@@ -13,9 +13,13 @@
 - STDP (``LearningConnectionModelBitApproximate``, t_epoch = 1): 7-bit traces
   decayed by ``exp(-1/tau)`` with stochastic rounding, impulses added, weights
   updated in 1/128 of a mantissa step and stochastically rounded, then clipped
-  to ``[w_min, w_max]`` on existing synapses. The random numbers are this
-  module's own (seeded), one per step as in Lava, so learning agrees with
-  Lava statistically, not bit for bit (docs/backends.md).
+  to ``[w_min, w_max]`` on existing synapses. The random numbers are Lava's own
+  (:class:`rankorder.fixed_point.learning.LavaLearningRandom`, the rule's
+  ``rng_seed`` = ``seed``), drawn as the stock graph of the ``lava`` backend draws
+  them: one set per set of learning projections (Lava builds a learning graph
+  for each), advanced on every step of every learning run with that set and on
+  the silent steps Lava pads between runs to the populations' reset grid. With
+  the same spikes, learning matches Lava bit for bit (docs/backends.md).
 
 Static networks match Lava ``fixed_pt`` bit for bit. Weights are reported in
 model units (mantissa / gain); spikes as everywhere else.
@@ -23,11 +27,13 @@ model units (mantissa / gain); spikes as everywhere else.
 
 from __future__ import annotations
 
+import math
 from typing import Mapping
 
 import numpy as np
 
 from rankorder.backends.base import Compiled, checked_weights, spikes_from_raster
+from rankorder.fixed_point.learning import LavaLearningRandom
 from rankorder.model import Network
 
 UNITY = 4096
@@ -76,8 +82,25 @@ class CompiledFixed(Compiled):
 
         self.network = network
         self.quantised = quantised or quantise(network)
-        self._rng = np.random.default_rng(seed)
+        self.seed = int(seed)
         self._projs = [_FixedProj(p, self.quantised.projs[p.name], network.dt) for p in network.projections]
+        self._grid = 1  # Lava pads between runs to a multiple of every reset interval (backends/lava/graph.py)
+        for p in network.populations:
+            if p.reset_interval:
+                self._grid = self._grid * p.reset_interval // math.gcd(self._grid, p.reset_interval)
+        self._random: dict[frozenset, dict[str, LavaLearningRandom]] = {}  # learning set -> its numbers
+
+    def _learning_random(self, plastic: list) -> dict[str, LavaLearningRandom]:
+        """The random numbers of the learning graph of ``plastic`` (Lava: one graph per learning set, whose
+        time runs on over its runs and the silent steps padded before each to the reset grid)."""
+        key = frozenset(p.spec.name for p in plastic)
+        if key not in self._random:
+            self._random[key] = {name: LavaLearningRandom(self.seed) for name in key}
+        out = self._random[key]
+        for rand in out.values():
+            if rand.steps:
+                rand.skip(-rand.steps % self._grid)
+        return out
 
     @property
     def weights(self) -> dict[str, np.ndarray]:
@@ -106,6 +129,7 @@ class CompiledFixed(Compiled):
         max_delay = max((p.spec.delay for p in self._projs), default=1)
         ring = [np.zeros((max_delay + 1, trials, p.size), np.int64) for p in pops]
         plastic = [p for p in self._projs if p.plasticity is not None and learn[p.spec.name]]
+        rand = self._learning_random(plastic) if plastic else {}
         for p in plastic:
             p.x = np.zeros(p.w.shape[0], np.int64)
             p.y = np.zeros(p.w.shape[1], np.int64)
@@ -143,16 +167,17 @@ class CompiledFixed(Compiled):
                 if s_pre.any():
                     ring[idx[p.spec.post]][(k + p.spec.delay) % (max_delay + 1)] += p.deliver(s_pre)
             for p in plastic:
-                self._learn_step(p, spikes_now[p.spec.pre][0], spikes_now[p.spec.post][0])
+                self._learn_step(p, spikes_now[p.spec.pre][0], spikes_now[p.spec.post][0], rand[p.spec.name])
             if history is not None:
                 for p in self._projs:
                     if p.plasticity is not None:
                         history[p.spec.name][k] = Q.weights_to_model(p.spec.name, p.w)
         return {name: spikes_from_raster(r) for name, r in out.items()}, history
 
-    def _learn_step(self, p: _FixedProj, s_pre: np.ndarray, s_post: np.ndarray) -> None:
-        """One step of Lava's bit-approximate learning engine (t_epoch = 1), own random numbers."""
-        r_x, r_y, r_w = self._rng.random(3)
+    @staticmethod
+    def _learn_step(p: _FixedProj, s_pre: np.ndarray, s_post: np.ndarray, rand: LavaLearningRandom) -> None:
+        """One step of Lava's bit-approximate learning engine (t_epoch = 1), with its random numbers."""
+        r_x, r_y, r_w = rand.step()
 
         def decay(t, factor, r):
             d = factor * t
