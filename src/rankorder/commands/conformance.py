@@ -13,9 +13,14 @@ def error_text(errors: dict) -> str:
     """One cell's measured error in words (the command's table and benchmarks/conformance_table.py)."""
     if not errors:
         return "-"
-    text = f"spikes {errors['spikes_differ']}, count {errors['count']}, first step {errors['first_step']}"
+    text = f"spikes {errors['spikes_differ']}"
+    if errors["spikes_differ"] and "spikes_missing" in errors:
+        text += f" ({errors['spikes_missing']} missing, {errors['spikes_extra']} extra)"
+    text += f", count {errors['count']}, first step {errors['first_step']}"
     if errors["weight"] or errors["weight_mean"]:
-        text += f", weight {errors['weight']:.3g} (mean {errors['weight_mean']:.3g})"
+        text += f", weight {errors['weight']:.3g} (mean {errors['weight_mean']:.3g}"
+        bias = errors.get("weight_bias_steps")
+        text += ")" if bias is None else f", mean signed {bias:+.3g} mantissa steps)"
     return text
 
 

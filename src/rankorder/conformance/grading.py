@@ -3,16 +3,25 @@ measured error.
 
 Measured, over every run of a scenario (docs/semantics.md, "Conformance levels"):
 
-- ``spikes_differ``: spikes in one result and not in the other, over every population and trial;
+- ``spikes_differ``: spikes in one result and not in the other, over every population and trial: the
+  reference's spikes missing from the result (``spikes_missing``) plus the result's spikes the reference
+  lacks (``spikes_extra``); per population in ``spikes_by_population`` ({population: [missing, extra]});
+  a spike is (trial, step, neuron), so a spike moved to another trial or population is one missing and one
+  extra;
 - ``count``: the largest difference of one neuron's spike count in one trial;
 - ``first_step``: the largest difference of one neuron's first spike step, where both fire;
 - ``weight``: the largest weight difference, relative to ``[w_min, w_max]`` (at the end of each run, and
   after every step where both results recorded the weight history);
-- ``weight_mean``: the mean weight difference on existing synapses, relative to ``[w_min, w_max]``.
+- ``weight_mean``: the mean weight difference on existing synapses, relative to ``[w_min, w_max]``;
+- ``weight_bias_steps``: the mean signed weight difference (result minus reference) on existing synapses,
+  in steps of the projection's fixed-point weight mantissa (``rankorder.fixed_point.quantise``; None where
+  the network has no fixed-point form), at the end of each run; the one of largest magnitude, with its sign.
 
 ``exact``: no spike differs and every weight is equal to 1e-9 relative. ``within``: every measured error
 that the tolerances name is at most its tolerance (``first_step`` may be declared per population, as
-{population: steps}). Otherwise ``fail``.
+{population: steps}; ``weight_bias_steps`` bounds its magnitude, and None exceeds every bound); spikes that
+differ need a spike tolerance (``count`` or ``spikes_differ``) and weights that differ a spread tolerance
+(``weight`` or ``weight_mean``). Otherwise ``fail``.
 """
 
 from __future__ import annotations
@@ -22,26 +31,53 @@ from typing import Mapping, Sequence
 import numpy as np
 
 EXACT_WEIGHT_RTOL = 1e-9
-ERRORS = ("spikes_differ", "count", "first_step", "weight", "weight_mean")
+ERRORS = ("spikes_differ", "count", "first_step", "weight", "weight_mean", "weight_bias_steps")
+#: tolerances that bound how spikes differ, and how far weights spread
+SPIKE_TOLERANCES = ("spikes_differ", "count")
+SPREAD_TOLERANCES = ("weight", "weight_mean")
 
 
 def _first(raster: np.ndarray) -> np.ndarray:
     return np.where(raster.any(axis=1), raster.argmax(axis=1), -1)
 
 
+def _mantissa_gains(network) -> dict[str, float] | None:
+    """Mantissa steps per model weight unit of each plastic projection (None: no fixed-point form)."""
+    from rankorder.errors import RankorderError
+    from rankorder.fixed_point import quantise
+
+    if not network.plastic_projections:
+        return {}
+    try:
+        q = quantise(network)
+    except RankorderError:
+        return None
+    return {p.name: q.projs[p.name].gain for p in network.plastic_projections}
+
+
 def measure(refs: Sequence, gots: Sequence) -> dict:
     """The errors of ``gots`` against ``refs`` (one Result per run), worst over the runs; ``first_step`` also
     per population (``first_step_by_population``)."""
     err = {k: 0 for k in ERRORS}
-    err["weights_equal"] = True
+    err.update(weights_equal=True, spikes_missing=0, spikes_extra=0, spikes_by_population={})
     by_pop: dict[str, int] = {}
+    gains = _mantissa_gains(refs[0].network) if refs else {}
     for ref, got in zip(refs, gots, strict=True):
         if (ref.steps, ref.trials) != (got.steps, got.trials):
             raise ValueError(f"runs differ in shape: {ref.steps, ref.trials} against {got.steps, got.trials}")
+        if set(ref.spikes) != set(got.spikes):
+            raise ValueError(f"results record different populations: {sorted(ref.spikes)} against "
+                             f"{sorted(got.spikes)}")
         for pop in ref.spikes:
             a = set(map(tuple, ref.spikes[pop].tolist()))
             b = set(map(tuple, got.spikes[pop].tolist()))
-            err["spikes_differ"] += len(a ^ b)
+            missing, extra = len(a - b), len(b - a)
+            err["spikes_missing"] += missing
+            err["spikes_extra"] += extra
+            err["spikes_differ"] += missing + extra
+            seen = err["spikes_by_population"].setdefault(pop, [0, 0])
+            seen[0] += missing
+            seen[1] += extra
             err["count"] = max(err["count"], int(np.abs(ref.counts(pop) - got.counts(pop)).max(initial=0)))
             fr, fg = _first(ref.raster(pop)), _first(got.raster(pop))
             both = (fr >= 0) & (fg >= 0)
@@ -57,6 +93,12 @@ def measure(refs: Sequence, gots: Sequence) -> dict:
             err["weight"] = max(err["weight"], float(diff.max(initial=0.0) / span))
             on = diff[proj.mask]
             err["weight_mean"] = max(err["weight_mean"], float(on.mean() / span) if on.size else 0.0)
+            if gains is None:
+                err["weight_bias_steps"] = None
+            elif err["weight_bias_steps"] is not None and on.size:
+                bias = float((wg - wr)[proj.mask].mean() * gains[name])
+                if abs(bias) > abs(err["weight_bias_steps"]):
+                    err["weight_bias_steps"] = bias
             if ref.weight_history is not None and got.weight_history is not None:  # both recorded every step
                 hr, hg = ref.weight_history[name], got.weight_history[name]
                 if not np.allclose(hg, hr, rtol=EXACT_WEIGHT_RTOL, atol=1e-12):
@@ -79,8 +121,8 @@ def depths(network) -> dict[str, int]:
 
 
 def layered(tolerances: Mapping, network, lag_per_layer: int) -> dict:
-    """``tolerances`` with ``first_step`` per population, widened by ``lag_per_layer`` per layer beyond the
-    first (inputs: exact)."""
+    """``tolerances`` with ``first_step`` per population, widened by exactly ``lag_per_layer`` per layer beyond
+    the first: a population at depth d (``depths``) gets ``first_step + lag_per_layer * (d - 1)``."""
     tol = dict(tolerances)
     if lag_per_layer and "first_step" in tol:
         base = tol["first_step"]
@@ -100,9 +142,14 @@ def grade(err: Mapping, tolerances: Mapping) -> str:
         if name == "first_step" and isinstance(tol, Mapping):
             if any(d > tol.get(pop, 0) for pop, d in err["first_step_by_population"].items()):
                 return "fail"
+        elif name == "weight_bias_steps":
+            if err[name] is None or abs(err[name]) > tol:
+                return "fail"
         elif err[name] > tol:
             return "fail"
-    if "weight" not in tolerances and "weight_mean" not in tolerances and not err["weights_equal"]:
+    if err["spikes_differ"] and not any(t in tolerances for t in SPIKE_TOLERANCES):
+        return "fail"
+    if not err["weights_equal"] and not any(t in tolerances for t in SPREAD_TOLERANCES):
         return "fail"
     return "within"
 

@@ -46,6 +46,20 @@ def refractory_and_reset():
     return net, [dict(steps=30, stimulus={"in": _raster(30, 1, [(1, 0), (4, 0), (9, 0)])})]
 
 
+def periodic_reset():
+    """A periodic reset between runs that do not end on its grid: v ramps on a bias (no leak) and the reset at
+    every k % 5 == 2 decides when the neuron fires, so a reset one step early or late moves every spike; the
+    first run's 23 steps leave the next run, of as many trials, 2 steps off the grid (a backend counting its own
+    time must pad)."""
+    net = Network((LIF("z", 2, du=1.0, dv=0.0, vth=0.9, bias=[0.25, 0.125], reset_interval=5, reset_offset=2),),
+                  (SpikeInput("in", 2),), (Projection("p", "in", "z", "one_to_one", 0.5),))
+    first = _raster(23, 2, [(0, 0), (9, 1), (15, 0), (16, 1)], trials=2)
+    first[1] = np.roll(first[1], 1, axis=0)
+    second = _raster(17, 2, [(3, 1), (8, 0), (9, 0)], trials=2)  # as many trials: the same batch runs on
+    second[1] = np.roll(second[1], 2, axis=0)
+    return net, [dict(steps=23, stimulus={"in": first}), dict(steps=17, stimulus={"in": second})]
+
+
 def stdp_pairs():
     """Pre/post pairs at several lags, a coincident pair, and bounds."""
     stdp = STDP(A_plus=0.1, A_minus=0.12, tau_plus=0.004, tau_minus=0.006, w_min=0.0, w_max=0.5)
@@ -133,6 +147,7 @@ def _draw(rng, plastic: bool):
 
 
 HAND = {"single_lif": single_lif, "delays_and_inhibition": delays_and_inhibition,
-        "refractory_and_reset": refractory_and_reset, "stdp_pairs": stdp_pairs, "two_layers": two_layers}
-SMALL = ("single_lif", "delays_and_inhibition", "stdp_pairs", "two_layers")
+        "refractory_and_reset": refractory_and_reset, "periodic_reset": periodic_reset, "stdp_pairs": stdp_pairs,
+        "two_layers": two_layers}
+SMALL = ("single_lif", "delays_and_inhibition", "periodic_reset", "stdp_pairs", "two_layers")
 ALL = {**HAND, "traversal_small": traversal_small}

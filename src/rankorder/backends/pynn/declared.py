@@ -45,7 +45,8 @@ DECLARATION = Declaration(
                 "simulation", "run-time bias": "i_offset, one per run", "weight history": "no"},
     configurations=(
         Configuration("pynn-nest", {"simulator": "nest"}, "statistical", TOLERANCES, quick="small", lag_per_layer=1,
-                      deviations={"single_lif": EXACT_ONE_LAYER, "random": RANDOM, "refractory_and_reset": Deviation(
+                      deviations={"single_lif": EXACT_ONE_LAYER, "periodic_reset": EXACT_ONE_LAYER, "random": RANDOM,
+                                  "refractory_and_reset": Deviation(
                           "refused", "NEST can clear only the voltage: a reset population needs du = 1 or dv = 1, "
                           "and this scenario's has du = 0, dv = 0.5")}),
         Configuration("pynn-brian2", {"simulator": "brian2"}, "statistical", TOLERANCES, quick="small",
@@ -54,6 +55,10 @@ DECLARATION = Declaration(
                           "exact", "one layer fed by inputs, and Brian2 pairs at the reference's intervals"),
                           "refractory_and_reset": Deviation(
                               "fail", "a refractory neuron under a constant bias spikes 2 steps late (one is the "
-                              "layer lag, the other is not isolated)")}),
+                              "layer lag, the other is not isolated)"),
+                          "periodic_reset": Deviation(
+                              "fail", "a neuron ramping on its bias between periodic resets fires one step before the "
+                              "reference on pyNN.brian2 (measured: 39 of the 43 spikes of both differ, most one "
+                              "step early; pyNN.nest is exact here); not isolated")}),
     ),
 )
