@@ -97,4 +97,4 @@ def test_backends_json_lists_settings_with_types_and_choices_and_a_level_per_con
                       "pynn-brian2": "statistical", "brian2-numpy": "exact", "brian2-cython": "exact",
                       "brian2-cpp_standalone": "exact"}
     fixed = next(c for c in rows["lava"]["configurations"] if c["id"] == "lava-fixed")
-    assert fixed["learning"]["level"] == "statistical"
+    assert fixed["learning"] is None  # fixed-point learning too is exact: Lava's random numbers, reproduced

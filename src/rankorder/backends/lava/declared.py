@@ -2,10 +2,10 @@
 
 from rankorder.backends.declaration import Configuration, Declaration, Deviation, Setting
 
-#: Lava's fixed-point learning rounds stochastically with its own random numbers (docs/backends.md).
-#: Measured (rankorder conformance, benchmarks/results/conformance.json): spike sets equal, mean weight
-#: difference at most 0.013 of [w_min, w_max] (traversal_small).
-FIXED_LEARNING = ("statistical", {"count": 2, "first_step": 2, "weight_mean": 0.05})
+#: Fixed-point learning is exact: Lava's learning engine rounds stochastically, and the reference's fixed-point
+#: mode draws Lava's own random numbers in Lava's order (rankorder.fixed_point.learning, docs/backends.md).
+#: Measured: stdp_pairs (weights after every step) and traversal_small bit for bit; the trained traversal
+#: network's training runs in benchmarks/results/fixed_learning.json.
 
 #: floating point: the stock LearningDense saturates at 0 only. A run whose final weights exceed w_max fails
 #: with an error, but a weight that passes w_max and comes back below it during a run goes unclipped (the
@@ -38,13 +38,12 @@ DECLARATION = Declaration(
                 "trials": "parallel copies", "run-time bias": "Var.set", "weight history": "Var.get per step"},
     configurations=(
         Configuration("lava", {"precision": "floating"}, "exact", quick="small", limits={"w_max reached": W_MAX}),
-        Configuration("lava-fixed", {"precision": "fixed"}, "exact", reference={"precision": "fixed"},
-                      learning=FIXED_LEARNING, quick="small",
+        Configuration("lava-fixed", {"precision": "fixed"}, "exact", reference={"precision": "fixed"}, quick="small",
                       deviations={"refractory_and_reset": Deviation(
                           "refused", "LIFRefractory has no fixed_pt model in lava-nc 0.10")}),
         Configuration("lava-cpu-custom", {"graph": "cpu-custom"}, "exact", quick="none",
                       note="the custom Python-only processes (CPU only); they clip at w_max"),
         Configuration("lava-cpu-custom-fixed", {"graph": "cpu-custom", "precision": "fixed"}, "exact",
-                      reference={"precision": "fixed"}, learning=FIXED_LEARNING, quick="none"),
+                      reference={"precision": "fixed"}, quick="none"),
     ),
 )

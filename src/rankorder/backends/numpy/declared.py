@@ -21,7 +21,8 @@ DECLARATION = Declaration(
                 "floating: docs/semantics.md in float64; fixed: Loihi 2's integer arithmetic (docs/deploy.md)"),
         Setting("engine", "str", "auto", ("auto", "c", "numpy"),
                 "c: the compiled step loop (_kernel.c); numpy: the NumPy loop; auto: c when it builds"),
-        Setting("seed", "int", 0, help="precision fixed: the stochastic rounding of learning"),
+        Setting("seed", "int", 0, help="precision fixed: the learning rule's rng_seed, as on Lava (the traces' "
+                "stochastic rounding)"),
         Setting("quantised", "object", None, help="precision fixed: a rankorder.fixed_point.quantise result",
                 hidden=True),
         Setting("threads", "int", cores(), help="a batched run's trials split across this many threads (>= 1; "

@@ -190,9 +190,10 @@ class CompiledFixed(Compiled):
         p.y[post] = np.minimum(p.y[post] + p.imp_y, TRACE_MAX)
         if not (pre.any() or post.any()):
             return
-        acc = p.w << 7
-        acc = acc + p.c_plus * np.outer(p.x, post) - p.c_minus * np.outer(pre, p.y)
-        acc = np.clip(acc, -(2 ** 15) - 1, 2 ** 15 - 1)
+        # Lava's applier saturates each product and the sum after each one, in the dw string's order (x1 y0 first)
+        lo, hi = -(2 ** 15) - 1, 2 ** 15 - 1
+        acc = np.clip((p.w << 7) + np.clip(p.c_plus * np.outer(p.x, post), lo, hi), lo, hi)
+        acc = np.clip(acc - np.clip(p.c_minus * np.outer(pre, p.y), lo, hi), lo, hi)
         scaled = acc / 128
         w = (np.floor(scaled) + (r_w < scaled % 1)).astype(np.int64)
         p.w = np.where(p.mask, np.clip(w, p.q.w_lo, p.q.w_hi), 0)
