@@ -47,7 +47,7 @@ def _runs(net):
 
 @pytest.mark.slow
 @pytest.mark.xfail(reason="not yet equal: this case (three runs, two learning sets, reset-grid pads) failed its "
-                          "one run; which of them departs is not isolated (docs/backends.md)", strict=False)
+                          "one run; which of them departs is not isolated (docs/backends.md)", strict=True)
 def test_fixed_point_learning_equals_lavas_over_runs_learning_sets_and_pads():
     """Runs of 31, 20 and 26 steps (off the reset grid of 3), the second learning on one projection only (Lava
     builds a learning graph per learning set, each with its own random numbers and time): every weight after every
