@@ -7,7 +7,9 @@ and exit 2; no traceback.
 from __future__ import annotations
 
 import json
+import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Optional
 
@@ -16,7 +18,7 @@ import typer
 from rankorder.commands import backends, conformance, export, importing, monty, network, predictions, report
 from rankorder.commands.options import (BACKEND, JSON, NOISE_MODEL, ONSET_JITTER, OUT, PRECISION, PROGRESS, SEED,
                                         SIMULATOR, TARGET, TIMING, TRAIN, TRIALS, _count, _out_dir)
-from rankorder.errors import RankorderError
+from rankorder.errors import RankorderError, Terminated
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Rank-order temporal coding for sensorimotor object inference.")
@@ -29,9 +31,10 @@ def _global(max_memory: Optional[str] = typer.Option(None, "--max-memory", metav
                                                      help="Memory a command may plan to use (e.g. 8G); default: "
                                                           "what the machine has available.")):
     """Rank-order temporal coding for sensorimotor object inference."""
-    from rankorder import budget
+    from rankorder import budget, cache
 
     budget.set_limit(max_memory)
+    cache.check_variable()  # a RANKORDER_CACHE that cannot hold a cache is refused before any work
 
 
 def _options(seed, trials, train, backend, noise_model, timing, progress, json_out):
@@ -153,8 +156,30 @@ def _empty_option(argv: list[str]) -> str | None:
     return None
 
 
+#: a SIGTERM arrived during this command (typer turns any KeyboardInterrupt into Exit(130), so its type is lost)
+_terminated = False
+
+
+def _on_sigterm(signum, frame):
+    global _terminated
+    _terminated = True
+    raise Terminated
+
+
+def _interrupted(code: int) -> int:
+    """130 (Ctrl-C) or 143 (SIGTERM), with its one line on stderr."""
+    if _terminated:
+        print("rankorder: terminated", file=sys.stderr)
+        return 143
+    print("rankorder: interrupted", file=sys.stderr)
+    return code
+
+
 def _run(argv: list[str] | None) -> int:
-    """The exit code of one command (docs/reliability.md: 0 done, 2 a user's mistake, 130 interrupted)."""
+    """The exit code of one command (docs/reliability.md: 0 done, 2 a user's mistake, 130 interrupted, 143
+    terminated)."""
+    global _terminated
+    _terminated = False
     argv = list(sys.argv[1:] if argv is None else argv)
     empty = _empty_option(argv)
     if empty is not None:
@@ -187,16 +212,15 @@ def _run(argv: list[str] | None) -> int:
 
         release()
         budget.set_limit(None)  # --max-memory holds for one command
-    if code == 130:
-        print("rankorder: interrupted", file=sys.stderr)
-    return code
+    return _interrupted(code) if code == 130 else code
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: one-line errors and exit code 2 for user mistakes, 130 for Ctrl-C."""
+    """Entry point: one-line errors and exit code 2 for user mistakes, 130 for Ctrl-C, 143 for SIGTERM."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         code = _run(argv)
-    except KeyboardInterrupt:  # a second Ctrl-C while the first one unwinds
-        print("rankorder: interrupted", file=sys.stderr)
-        code = 130
+    except KeyboardInterrupt:  # a second signal while the first one unwinds
+        code = _interrupted(130)
     sys.exit(code)

@@ -19,6 +19,11 @@ class BackendUnavailable(RankorderError):
     """A backend whose optional package is missing; the message says what to install."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C raises ``KeyboardInterrupt``: every cleanup of an interrupt (a run directory
+    being written, a sweep's Dask futures, a Lava runtime's workers) holds for it too."""
+
+
 def _brief(e: BaseException, limit: int = 200) -> str:
     text = " ".join(str(e).split()) or type(e).__name__
     return text if len(text) <= limit else text[:limit - 3] + "..."

@@ -40,6 +40,7 @@ import time
 
 import numpy as np
 
+from rankorder import cache
 from rankorder.backends.base import HeldWeights
 from rankorder.backends.brian2.build import Build
 from rankorder.backends.brian2.declared import DECLARATION
@@ -66,7 +67,8 @@ class CompiledBrian2(RuntimeRuns, StandaloneRuns, HeldWeights):
         self._plastic = [p for p in network.projections if p.plasticity is not None]
         self._w = {p.name: np.array(p.weights, dtype=float) for p in self._plastic}
         self.timings: dict[str, float] = {}
-        self._cache = cache_root(cache_dir) / "brian2"
+        # the setting is the user's choice; rankorder's own cache folder only if its parents are safe
+        self._cache = cache_root(cache_dir) / "brian2" if cache_dir else cache.private("brian2")
         self._chunk = int(chunk_steps or 65536)
         self._bins: dict[bool, Binary] = {}
         t0 = time.perf_counter()

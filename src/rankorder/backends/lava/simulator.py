@@ -134,6 +134,15 @@ class CompiledLava(Compiled):
 
     # running ----------------------------------------------------------------------------------------------
     def _simulate(self, steps, rasters, trials, learn, biases, record_weights):
+        try:
+            return self._simulate_graphs(steps, rasters, trials, learn, biases, record_weights)
+        except KeyboardInterrupt:  # (SIGTERM too): no runtime is waited for, every worker is killed now
+            for g, _ in self._graphs.values():
+                g.kill()
+            self.close()
+            raise
+
+    def _simulate_graphs(self, steps, rasters, trials, learn, biases, record_weights):
         net = self.network
         on = frozenset(n for n, v in learn.items() if v)
         B = 1 if on else min(trials, self.max_batch)

@@ -8,9 +8,11 @@ literal loop). Without a C compiler the reference runs its NumPy loop.
 The shared library is cached in ``numpy-kernel/`` under the cache root
 (:mod:`rankorder.cache`: ``$RANKORDER_CACHE``, else the checkout's ``.cache/``
 or the XDG cache dir), keyed by a hash of the source and the compile command.
-It is loaded only from a folder the user owns and nobody else can write, and
-only if its sha256 equals the one recorded when it was built; otherwise it is
-rebuilt (in a fresh private folder if the cache folder itself is not safe).
+It is loaded only from a folder the user owns and nobody else can write, below
+parents that are the user's alone too (:func:`rankorder.cache.private`: else a
+fresh private folder for this process), and only if its sha256 equals the one
+recorded when it was built; otherwise it is rebuilt. A library that does not
+load or lacks the kernel's entry points is removed and built again.
 ``RANKORDER_NUMPY_ENGINE=numpy`` disables the kernel.
 """
 
@@ -102,26 +104,35 @@ def load():
     key = hashlib.sha256(src + " ".join([cc] + FLAGS + [_cpu()]).encode()).hexdigest()[:16]
     from rankorder import cache
 
-    scratch = None
     try:
-        try:
-            d = cache.private("numpy-kernel")
-        except PermissionError:  # someone else's folder: build where only we can write, for this process
-            d = scratch = Path(tempfile.mkdtemp(prefix="rankorder-kernel-"))
+        d = cache.private("numpy-kernel")  # a scratch folder of this process's if the cache's is not safe
         so = d / f"kernel-{key}.so"
         if not _trusted(so):
             _error = _build(cc, d, so)
             if _error is not None:
                 return None
-        lib = ctypes.CDLL(str(so))
-        if scratch is not None:
-            shutil.rmtree(scratch, ignore_errors=True)  # the loaded library stays mapped
-    except OSError as e:
+        try:
+            lib = _open(so)
+        except (OSError, AttributeError):  # broken, or not our kernel though its sha256 is the recorded one
+            for f in (so, so.with_suffix(".sha256")):
+                f.unlink(missing_ok=True)  # the next process builds it again here
+            so = cache.scratch("numpy-kernel") / so.name  # a path never loaded: dlopen keeps what it opened
+            _error = _build(cc, so.parent, so)
+            if _error is not None:
+                return None
+            lib = _open(so)
+    except (OSError, AttributeError) as e:
         _error = f"cannot build or load the kernel: {e}"
         return None
+    _lib = lib
+    return lib
+
+
+def _open(so: Path):
+    """The library at ``so`` with the kernel's entry points; ``OSError`` or ``AttributeError`` if it has none."""
+    lib = ctypes.CDLL(str(so))
     lib.ro_run.restype = ctypes.c_int64
     lib.ro_scatter.restype = None
-    _lib = lib
     return lib
 
 
