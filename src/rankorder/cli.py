@@ -7,13 +7,25 @@ and exit 2; no traceback.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import threading
 from pathlib import Path
 from typing import Optional
 
-import typer
+
+def _terminated_early(signum, frame):
+    """SIGTERM while the command line's modules load (seconds on a busy machine): nothing to clean up yet."""
+    sys.stderr.write("rankorder: terminated\n")
+    sys.stderr.flush()
+    os._exit(143)
+
+
+if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+    signal.signal(signal.SIGTERM, _terminated_early)  # main() replaces it with the handler that cleans up
+
+import typer  # after the handler above
 
 from rankorder.commands import backends, conformance, export, importing, monty, network, predictions, report
 from rankorder.commands.options import (BACKEND, JSON, NOISE_MODEL, ONSET_JITTER, OUT, PRECISION, PROGRESS, SEED,

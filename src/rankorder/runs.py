@@ -158,16 +158,17 @@ def remove_partials(final: Path) -> None:
 
 
 @contextlib.contextmanager
-def staging(final: str | Path) -> Iterator[Path]:
+def staging(final: str | Path, lock: str | Path | None = None) -> Iterator[Path]:
     """Yield a hidden temporary directory; on success it replaces ``final`` in one rename, else it is removed.
 
-    Holds :func:`locked` on ``final`` throughout, and first removes what a
-    killed run into the same place left behind.
+    Holds :func:`locked` on ``lock`` (default: the folder ``final`` is written
+    into) throughout, and first removes what a killed run into the same place
+    left behind.
     """
     final = Path(final)
     if final.exists() and not final.is_dir():
         raise RankorderError(f"cannot write the directory {str(final)!r}: a file of that name exists")
-    with locked(final.parent):
+    with locked(final.parent if lock is None else lock):
         remove_partials(final)
         try:
             tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))

@@ -6,11 +6,15 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rankorder import runs
 from tests.reliability.corpus import BASE, assert_refused_in_one_line, run_cli
+
+SRC = str(Path(runs.__file__).parents[1])  # this checkout's package, in a child process too
 
 
 def _refused(args, fragment=""):
@@ -124,3 +128,67 @@ def test_ctrl_c_exits_130_and_says_so(tmp_path):
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130 and err == "rankorder: interrupted\n"
     assert not list(tmp_path.iterdir())  # nothing half-written
+
+
+def test_a_missing_required_number_is_named_as_missing(tmp_path):
+    doc = {k: v for k, v in BASE.items() if k != "schema_version"}
+    (tmp_path / "n.json").write_text(json.dumps(doc))
+    err = _refused(["network", "show", tmp_path / "n.json"], "network: missing field 'schema_version'")
+    assert "Ellipsis" not in err
+
+
+def test_an_overflowing_sigma_is_one_line_without_a_warning_or_an_array(tmp_path):
+    err = _refused(["experiment", "traversal", "--sigma", "1e308", "--trials", "2", "--train", "2", "--out",
+                    tmp_path], "sigma = 1e+308 makes the noisy features overflow")
+    assert "Warning" not in err and "[[" not in err
+    from rankorder.algorithm import validation
+
+    with pytest.raises(runs.RankorderError) as e:
+        validation.features(np.full((300, 300), 1.0) - np.eye(300) * np.inf, ndim=None)
+    assert str(e.value) == "feature_vector must be finite, got -inf at index [0, 0] of an array of shape (300, 300)"
+
+
+def test_nir_export_is_refused_before_anything_is_allocated(tmp_path):
+    import tracemalloc
+
+    from rankorder.deploy.nir.exporting import to_graph
+    from rankorder.model import LIF, Network, Projection
+
+    n = 2_000_000  # a one-to-one projection; NIR's Linear is dense: 2e6 x 2e6
+    net = Network((LIF("a", n, du=1.0, dv=1.0, vth=1.0), LIF("b", n, du=1.0, dv=1.0, vth=1.0)),
+                  projections=(Projection("p", "a", "b", "one_to_one", 0.5),))
+    tracemalloc.start()
+    try:
+        with pytest.raises(runs.RankorderError, match="projection 'p' as a dense NIR Linear of 2,000,000 x"):
+            to_graph(net)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 4 * 2**20, peak  # a population's fields alone would be 16 MB each
+
+
+def test_an_export_locks_its_out_folder_not_the_folder_above(tmp_path):
+    net = _net(tmp_path)
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from rankorder import runs; "
+                               "exec(sys.argv[2]); print('held', flush=True); time.sleep(60)", str(tmp_path),
+                               "runs.locked(sys.argv[1]).__enter__() if sys.argv[3] == 'parent' else "
+                               "runs.claim(sys.argv[1] + '/b')", "parent"],
+                              stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": SRC})
+    try:
+        assert holder.stdout.readline().strip() == "held"  # what an export into a sibling of b held before
+        code, _, err = run_cli(["export", str(net), "--target", "nir", "--out", str(tmp_path / "b")])
+        assert code == 0, err
+    finally:
+        holder.kill()
+        holder.wait()
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from rankorder import runs; "
+                               "exec(sys.argv[2]); print('held', flush=True); time.sleep(60)", str(tmp_path),
+                               "runs.claim(sys.argv[1] + '/b')"], stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": SRC})
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        _refused(["export", net, "--target", "nir", "--out", tmp_path / "b", "--force"],
+                 "another rankorder process is writing into")
+    finally:
+        holder.kill()
+        holder.wait()

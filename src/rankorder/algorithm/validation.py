@@ -31,11 +31,16 @@ def features(x: object, name: str = "feature_vector", *, n: int | None = None, n
     if n is not None and arr.shape[-1] != n:
         raise RankorderError(f"{name} must have length {n}, got {arr.shape[-1]}")
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].flat[0]
-        raise RankorderError(f"{name} must be finite, got {bad!r} in {_show(arr)}")
+        raise RankorderError(f"{name} must be finite, got {_first(arr, ~np.isfinite(arr))}")
     if np.any(arr < 0):
-        raise RankorderError(f"{name} must be non-negative, got {arr[arr < 0].flat[0]!r} in {_show(arr)}")
+        raise RankorderError(f"{name} must be non-negative, got {_first(arr, arr < 0)}")
     return arr
+
+
+def _first(arr: np.ndarray, bad: np.ndarray) -> str:
+    """The first offending entry and where it is (never the array: one line, whatever its size)."""
+    at = tuple(int(i) for i in np.argwhere(bad)[0])
+    return f"{float(arr[at])!r} at index {list(at)} of an array of shape {arr.shape}"
 
 
 def in_range(value: object, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> float:

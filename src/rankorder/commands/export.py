@@ -34,14 +34,14 @@ def export(source: Path = typer.Argument(..., help="A network file or a run dire
 
     if target not in TARGETS:
         raise RankorderError(f"--target must be one of {sorted(TARGETS) or 'none yet'}, got {target!r}")
-    out = runs.check_out_dir(out)
+    out = runs.claim(out)  # the lock is on OUT itself: an export into a sibling folder is not held up
     held = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
     if held and not force:
         raise RankorderError(f"--out {str(out)!r} is not empty (it holds {', '.join(held[:3])}"
                              f"{', ...' if len(held) > 3 else ''}); --force replaces it whole")
     net = runs.network_from(source)
     module = importlib.import_module(TARGETS[target])
-    with runs.staging(out) as tmp:
+    with runs.staging(out, lock=out) as tmp:
         tmp = tmp.resolve()  # absolute: a writer may run a tool in another working directory
         written = Path(module.export(net, tmp, source=source, **_options(target, net)))
     typer.echo(f"wrote {out / written.relative_to(tmp) if written.is_relative_to(tmp) else written}")

@@ -78,12 +78,15 @@ def check_backend_settings(backend: str, settings: dict) -> dict:
 def add_noise(x: np.ndarray, sigma: float, model: str, rng: np.random.Generator) -> np.ndarray:
     """``feature``: x + N(0, sigma) clipped at 0; ``multiplicative``: x * exp(N(0, sigma))."""
     sigma = check.in_range(sigma, "sigma", 0.0, np.inf, hi_open=True)
+    if model not in NOISE_MODELS:
+        raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {model!r}")
     z = rng.standard_normal(x.shape)
-    if model == "feature":
-        return np.clip(x + sigma * z, 0.0, None)
-    if model == "multiplicative":
-        return x * np.exp(sigma * z)
-    raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {model!r}")
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, not warned about
+        noisy = np.clip(x + sigma * z, 0.0, None) if model == "feature" else x * np.exp(sigma * z)
+    if not np.all(np.isfinite(noisy)):
+        raise check.RankorderError(f"sigma = {sigma:g} makes the noisy features overflow ({model} noise reaches "
+                                   f"inf); use a smaller sigma")
+    return noisy
 
 
 def write_outputs(out: str | Path, name: str, result: dict, table: str,

@@ -68,15 +68,22 @@ def _show(v: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def _get(d: dict, key: str, where: str, default: Any) -> Any:
+    """``d[key]``, else ``default``; a required field (no default) that is absent is named as missing."""
+    if key not in d and default is ...:
+        raise RankorderError(f"{where}: missing field {key!r}")
+    return d.get(key, default)
+
+
 def text(d: dict, key: str, where: str, default: Any = ...) -> str:
-    v = d.get(key, default)
+    v = _get(d, key, where, default)
     if not isinstance(v, str):
         raise RankorderError(f"{where}.{key} must be a string, got {_show(v)}")
     return v
 
 
 def integer(d: dict, key: str, where: str, lo: int, hi: int, default: Any = ...) -> int:
-    v = d.get(key, default)
+    v = _get(d, key, where, default)
     if isinstance(v, bool) or not isinstance(v, int):
         raise RankorderError(f"{where}.{key} must be an integer, got {_show(v)}")
     if not lo <= v <= hi:
@@ -86,7 +93,7 @@ def integer(d: dict, key: str, where: str, lo: int, hi: int, default: Any = ...)
 
 def number(d: dict, key: str, where: str, lo: float, hi: float, *, lo_open: bool = False,
            default: Any = ...) -> float:
-    v = d.get(key, default)
+    v = _get(d, key, where, default)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise RankorderError(f"{where}.{key} must be a number, got {_show(v)}")
     f = float(v) if abs(v) < 1e300 else math.inf  # an integer too large for a float is out of range

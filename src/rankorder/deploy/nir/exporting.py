@@ -54,6 +54,11 @@ def io_names(net: Network) -> tuple[dict[str, str], dict[str, str]]:
 def to_graph(net: Network):
     """The network as a ``nir.NIRGraph`` (frozen weights)."""
     nir = nir_module()
+    for pr in net.projections:
+        # NIR's Linear is dense: its (post, pre) matrix and the model's dense view, refused when they would not
+        # fit, before any node is made (a population's fields alone are arrays of its size)
+        budget.check(f"export nir: projection {pr.name!r} as a dense NIR Linear of {pr.shape[1]:,} x "
+                     f"{pr.shape[0]:,}", 16 * pr.shape[0] * pr.shape[1])
     nodes, edges = {}, []
     ins, outs = io_names(net)
     for i in net.inputs:
@@ -69,9 +74,6 @@ def to_graph(net: Network):
             du=p.du, dv=p.dv, bias=p.bias.tolist(), refractory=p.refractory, reset_interval=p.reset_interval,
             reset_offset=p.reset_offset))
     for pr in net.projections:
-        # NIR's Linear is dense: its (post, pre) matrix and the model's dense view, refused when they would not fit
-        budget.check(f"export nir: projection {pr.name!r} as a dense NIR Linear of {pr.shape[1]:,} x "
-                     f"{pr.shape[0]:,}", 16 * pr.shape[0] * pr.shape[1])
         m = dict(connector=pr.connector, sign=pr.sign, delay=pr.delay,
                  synapses=np.stack(pr.synapses()[:2], axis=1).tolist() if pr.connector == "explicit" else None)
         if pr.plasticity is not None:
