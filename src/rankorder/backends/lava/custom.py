@@ -18,6 +18,7 @@ from typing import Mapping
 import numpy as np
 
 from rankorder.backends.base import Compiled, checked_weights, spikes_from_raster
+from rankorder.backends.lava.graph import Workers
 from rankorder.errors import RankorderError
 from rankorder.model import Network
 
@@ -131,6 +132,7 @@ class _Graph:
         self.procs = [self.recorder]
         self._finalizer = weakref.finalize(self, _stop, self.procs, self.dir)
         self.started = False
+        self.workers = Workers()
 
     def run(self, steps: int, stim: np.ndarray, biases: dict, weights: dict, learn: dict,
             history: bool = False) -> tuple[np.ndarray, dict, dict]:
@@ -156,8 +158,17 @@ class _Graph:
         np.savez(tmp, **data)
         os.replace(tmp, path)
         total = self.flush + steps
-        self.recorder.run(condition=RunSteps(num_steps=total), run_cfg=self.cfg)
-        self.started = True
+        try:
+            if not self.started:
+                with self.workers.forking():  # the workers die with this process (graph.py)
+                    self.recorder.create_runtime(run_cfg=self.cfg)
+            self.started = True
+            self.recorder.run(condition=RunSteps(num_steps=total), run_cfg=self.cfg)
+        except KeyboardInterrupt:  # (SIGTERM too): kill the workers rather than wait for a runtime mid-run
+            self.workers.kill(self.recorder.runtime)
+            self._finalizer.detach()
+            shutil.rmtree(self.dir, ignore_errors=True)
+            raise
         self.t += total
         os.remove(path)
         rec_path = os.path.join(self.dir, f"rec_{t0}.npy")
