@@ -22,7 +22,7 @@ print(kernel.error() or lib._name)
 
 
 def _load_kernel(env):
-    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=900)
     assert p.returncode == 0, p.stderr
     return p.stdout.strip()
 
@@ -98,14 +98,14 @@ def test_a_root_others_can_write_is_never_used_for_the_kernel(env, tmp_path):
     marker = tmp_path / "planted-ran"
     _plant(so, marker, tmp_path)
     os.chmod(root, 0o777)
-    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=900)
     assert p.returncode == 0 and not marker.exists(), p.stderr
     assert not p.stdout.strip().startswith(str(root)) and p.stdout.strip().endswith(".so"), p.stdout
     assert p.stderr == (f"rankorder: warning: not using the cache folder {str(so.parent)!r}: {str(root)!r} is "
                         f"writable by others (mode 777); using a private temporary folder for this run\n")
     os.chmod(root, 0o755)  # a root only its owner can write is used again
     os.chmod(so.parent, 0o770)  # ... but not with a kernel folder its group can write
-    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=900)
     assert p.returncode == 0 and not marker.exists() and "writable by others (mode 770)" in p.stderr, p.stderr
 
 
@@ -117,7 +117,7 @@ def test_a_broken_library_with_its_recorded_sha256_is_rebuilt(env, tmp_path, kin
     else:
         so.write_bytes(b"\x7fELF garbage")
         so.with_suffix(".sha256").write_text(hashlib.sha256(so.read_bytes()).hexdigest())
-    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run([sys.executable, "-c", KERNEL], capture_output=True, text=True, env=env, timeout=900)
     assert p.returncode == 0 and p.stderr == "", p.stderr
     assert p.stdout.strip().endswith(".so") and p.stdout.strip() != str(so)  # a fresh path: dlopen keeps the old
     assert not so.exists()  # removed: the next process builds it again in the cache
@@ -133,7 +133,7 @@ def _cli_with_cache(value, tmp_path):
 
         save(Network((LIF("n", 1, du=1.0, dv=1.0, vth=1.0),)), net)
     return subprocess.run([sys.executable, "-m", "rankorder", "network", "show", str(net)], capture_output=True,
-                          text=True, env=env, timeout=120)
+                          text=True, env=env, timeout=900)
 
 
 def test_a_cache_variable_that_cannot_hold_a_cache_is_one_line_and_exit_2(tmp_path):

@@ -144,8 +144,10 @@ def test_an_overflowing_sigma_is_one_line_without_a_warning_or_an_array(tmp_path
     from rankorder.algorithm import validation
 
     with pytest.raises(runs.RankorderError) as e:
-        validation.features(np.full((300, 300), 1.0) - np.eye(300) * np.inf, ndim=None)
-    assert str(e.value) == "feature_vector must be finite, got -inf at index [0, 0] of an array of shape (300, 300)"
+        a = np.ones((300, 300))
+        a[7, 3] = -np.inf
+        validation.features(a, ndim=None)
+    assert str(e.value) == "feature_vector must be finite, got -inf at index [7, 3] of an array of shape (300, 300)"
 
 
 def test_nir_export_is_refused_before_anything_is_allocated(tmp_path):
