@@ -22,7 +22,11 @@ def _terminated_early(signum, frame):
     os._exit(143)
 
 
-if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+#: this process is the command line (the ``rankorder`` script or ``python -m rankorder``), not a program importing it
+_COMMAND = bool(sys.argv) and (Path(sys.argv[0]).name == "rankorder" or
+                               Path(sys.argv[0]).parts[-2:] == ("rankorder", "__main__.py"))
+if _COMMAND and threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
     signal.signal(signal.SIGTERM, _terminated_early)  # main() replaces it with the handler that cleans up
 
 import typer  # after the handler above
