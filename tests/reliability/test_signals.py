@@ -75,13 +75,19 @@ def test_sigterm_while_a_run_is_written_exits_143_and_removes_the_partial_folder
     assert not list(out.glob(".traversal.*")) and not (out / "traversal").exists()
 
 
-def test_timeout_sends_sigterm_during_the_computation(tmp_path):
+def test_sigterm_during_the_computation_exits_143_and_leaves_nothing(tmp_path):
+    """As ``timeout -s TERM 5 rankorder experiment traversal ...`` does, once the command runs (its OUT exists)."""
     out = tmp_path / "out"
-    p = subprocess.run(["timeout", "--preserve-status", "-s", "TERM", "5", sys.executable, "-m", "rankorder",
-                        "experiment", "traversal", "--backend", "numpy", "--trials", "4000", "--out", str(out)],
-                       env=_env(), capture_output=True, text=True, timeout=120)
-    assert p.returncode == 143 and p.stderr == "rankorder: terminated\n", (p.returncode, p.stderr[-2000:])
-    assert not out.exists() or not list(out.iterdir())
+    p = _start(["-m", "rankorder", "experiment", "traversal", "--backend", "numpy", "--trials", "4000",
+                "--no-progress", "--out", str(out)])
+    try:
+        _poll(out.exists, 300, "the command to claim its OUT")
+        os.killpg(p.pid, signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+    finally:
+        _cleanup(p, str(out))
+    assert p.returncode == 143 and err == "rankorder: terminated\n", (p.returncode, err[-2000:])
+    assert not out.exists()  # the folder the command made for OUT, empty, is removed again
 
 
 def _lava_run(out):
