@@ -169,26 +169,26 @@ def test_nir_export_is_refused_before_anything_is_allocated(tmp_path):
     assert peak < 4 * 2**20, peak  # a population's fields alone would be 16 MB each
 
 
+def _holding(code: str, folder):
+    """A second process that runs ``code`` (holding a lock under ``folder``) and keeps it."""
+    p = subprocess.Popen([sys.executable, "-c", "import sys, time; from rankorder import runs; d = sys.argv[1]; "
+                          f"{code}; print('held', flush=True); time.sleep(60)", str(folder)],
+                         stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": SRC})
+    assert p.stdout.readline().strip() == "held"
+    return p
+
+
 def test_an_export_locks_its_out_folder_not_the_folder_above(tmp_path):
     net = _net(tmp_path)
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from rankorder import runs; "
-                               "exec(sys.argv[2]); print('held', flush=True); time.sleep(60)", str(tmp_path),
-                               "runs.locked(sys.argv[1]).__enter__() if sys.argv[3] == 'parent' else "
-                               "runs.claim(sys.argv[1] + '/b')", "parent"],
-                              stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": SRC})
+    holder = _holding("held = runs.locked(d); held.__enter__()", tmp_path)  # what an export into a sibling held
     try:
-        assert holder.stdout.readline().strip() == "held"  # what an export into a sibling of b held before
         code, _, err = run_cli(["export", str(net), "--target", "nir", "--out", str(tmp_path / "b")])
         assert code == 0, err
     finally:
         holder.kill()
         holder.wait()
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from rankorder import runs; "
-                               "exec(sys.argv[2]); print('held', flush=True); time.sleep(60)", str(tmp_path),
-                               "runs.claim(sys.argv[1] + '/b')"], stdout=subprocess.PIPE, text=True,
-                              env={**os.environ, "PYTHONPATH": SRC})
+    holder = _holding("runs.claim(d + '/b')", tmp_path)
     try:
-        assert holder.stdout.readline().strip() == "held"
         _refused(["export", net, "--target", "nir", "--out", tmp_path / "b", "--force"],
                  "another rankorder process is writing into")
     finally:
