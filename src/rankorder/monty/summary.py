@@ -184,6 +184,8 @@ def table(result: dict) -> str:
     if pose:
         rows += [f"Training-pose check (stock at the training rotations, no noise): {_pct(pose['accuracy'])} % of "
                  f"{pose['episodes']} episodes (floor 90 %).", ""]
+    if not result["arms"]:
+        return "\n".join(rows + ["No evaluation has finished yet."]) + "\n"
     rows += ["| arm | change on its parent | accuracy % | episodes | - stock (points) | 95 % CI, objects | "
              "McNemar p (arm-only / stock-only) | rotation error deg (median) | matching steps | "
              "steps to terminal (share) |", "|---|---|---|---|---|---|---|---|---|---|"]
@@ -198,8 +200,6 @@ def table(result: dict) -> str:
                     f"{_ci(pv['difference_ci95_objects'])} | {pv['p']:.3g} ({pv['arm_only']} / {pv['stock_only']}) | "
                     f"{'n/a' if rot is None else f'{rot:.1f}'} | {a['matching_steps']:.1f} | "
                     f"{term_mean} ({100 * term['fraction_terminal']:.0f} %) |")
-    if not result["arms"]:
-        return "\n".join(rows + ["No evaluation has finished yet."]) + "\n"
     rows += ["", f"| arm | matching steps to stock's accuracy after {result['contacts']} "
              f"({_pct(result['stock_accuracy_at_contacts'])} %) | 95 % CI, objects |", "|---|---|---|"]
     for name, a in result["arms"].items():
@@ -242,7 +242,8 @@ def figure(result: dict, path: Path) -> None:
     ax1.set_xlabel("matching steps")
     ax1.set_ylabel("accuracy (most likely object)")
     ax1.set_ylim(0, 1.02)
-    ax1.legend(fontsize=8)
+    if result["arms"]:
+        ax1.legend(fontsize=8)
     for name in result["arms"]:
         pts = [(lv["location_noise_m"] * 1000, lv["arms"][name]["accuracy"]) for lv in result["noise_sweep"]
                if name in lv["arms"]]
@@ -250,7 +251,8 @@ def figure(result: dict, path: Path) -> None:
     ax2.set_xlabel("location noise (mm), seed 0")
     ax2.set_ylabel("accuracy at episode end")
     ax2.set_ylim(0, 1.02)
-    ax2.legend(fontsize=8)
+    if result["arms"]:
+        ax2.legend(fontsize=8)
     fig.suptitle(f"Monty's 10distinctobj protocol on {len(result['objects'])} objects")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
