@@ -9,6 +9,7 @@ rankorder's source on its path and passes every argument through.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -36,7 +37,17 @@ def run_in_monty(args: list[str]) -> int:
     env["PYTHONPATH"] = os.pathsep.join([str(SRC)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     env.setdefault("MUJOCO_GL", "egl")
     env.setdefault("RANKORDER_CACHE", str(REPO / ".cache"))
-    return subprocess.call([str(monty_python()), "-m", "rankorder.monty", *args], env=env)
+    child = subprocess.Popen([str(monty_python()), "-m", "rankorder.monty", *args], env=env)
+    try:
+        return child.wait()
+    except BaseException:  # Ctrl-C or SIGTERM here: the child stops too, and says so itself
+        if child.poll() is None:
+            child.send_signal(signal.SIGTERM)
+            try:
+                child.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                child.kill()
+        raise
 
 
 def monty(ctx: typer.Context):

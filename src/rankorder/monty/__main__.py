@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
-from rankorder.errors import RankorderError
+from rankorder.errors import RankorderError, Terminated
 
 
 class _Parser(argparse.ArgumentParser):
@@ -17,7 +18,25 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+def _on_sigterm(signum, frame):
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Exit codes as the main CLI's: 0 done, 2 a user's mistake, 130 interrupted, 143 terminated (finished tasks
+    keep their files, the Dask tasks still queued are cancelled)."""
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _main(argv)
+    except Terminated:
+        print("rankorder: terminated", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("rankorder: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     # one thread per process: the machine is shared, and seeds may run as parallel processes
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ.setdefault(var, "1")
