@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 
 def _run(*args, **env):
@@ -29,3 +30,28 @@ def test_arguments_reach_the_monty_interpreter(tmp_path):
     assert r.returncode == 3
     assert (tmp_path / "argv").read_text().split() == ["-m", "rankorder.monty", "benchmark", "--arms",
                                                       "stock,rankorder", "--quick"]
+
+
+def test_sigterm_stops_the_monty_interpreter_too(tmp_path):
+    import signal
+    import time
+
+    fake = tmp_path / "python"
+    fake.write_text(f"#!/bin/sh\necho $$ > {tmp_path / 'pid'}\nexec sleep 300\n")
+    fake.chmod(0o755)
+    p = subprocess.Popen([sys.executable, "-m", "rankorder", "monty", "benchmark"], stderr=subprocess.PIPE, text=True,
+                         env={**os.environ, "RANKORDER_MONTY_PYTHON": str(fake)})
+    try:
+        for _ in range(600):
+            if (tmp_path / "pid").is_file() and (tmp_path / "pid").read_text().strip():
+                break
+            time.sleep(0.1)
+        child = int((tmp_path / "pid").read_text())
+        p.send_signal(signal.SIGTERM)
+        assert p.wait(timeout=90) == 143
+        assert p.stderr.read().strip().splitlines() == ["rankorder: terminated"]
+        time.sleep(0.5)
+        stat = Path(f"/proc/{child}/stat")
+        assert not stat.exists() or stat.read_text().split()[2] == "Z"  # gone (or a zombie waiting to be reaped)
+    finally:
+        p.kill()
