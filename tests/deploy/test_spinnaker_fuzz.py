@@ -61,8 +61,8 @@ class FakeSim:
 
     def Population(self, size, cell, label):
         assert isinstance(size, int) and not isinstance(size, bool) and size >= 1
-        if "spike_times" in cell:
-            assert len(cell["spike_times"]) == size
+        if "spike_times" in cell:  # one train per neuron, or [] for a silent input (PyNN: no spikes anywhere)
+            assert len(cell["spike_times"]) in (0, size)
         for k, v in cell.items():
             if k != "spike_times":
                 assert all(math.isfinite(x) for x in (v if isinstance(v, list) else [v]))
