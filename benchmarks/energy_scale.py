@@ -69,8 +69,7 @@ def baseline_accuracy(train_x, train_y, test_x, test_y) -> dict:
 
 def child(n_features: int, n_classes: int, train: int, test_trials: int, seed: int) -> None:
     from rankorder import backends
-    from rankorder.experiments.network import train_and_test
-    from rankorder.traversal import traversal_network
+    from rankorder.traversal import train_and_test, traversal_network
     from rankorder.reports import counts, energy
 
     train_x, train_y, test_x, test_y = task(n_features, n_classes, train, test_trials, seed)

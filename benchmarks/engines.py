@@ -37,9 +37,8 @@ def compile_with(engine: str, net):
 
 
 def traversal_work(engine: str):
-    from rankorder.experiments.network import train_and_test
     from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
-    from rankorder.traversal import traversal_network
+    from rankorder.traversal import train_and_test, traversal_network
 
     rng = np.random.default_rng(0)
     train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, 50, rng, "feature")

@@ -1,7 +1,7 @@
 """Fixed-point learning on stock Lava against the reference's fixed-point mode, on the trained traversal network.
 
 The traversal experiment's network (``traversal_network(3, 2)``: 288 plastic weights per class) is trained class by
-class (``rankorder.experiments.network.train_and_test``'s training runs: ``--train`` noisy traversals per object,
+class (``rankorder.traversal.train_and_test``'s training runs: ``--train`` noisy traversals per object,
 feature noise 0.05) on the ``lava`` backend with ``precision=fixed`` and on the reference with ``precision=fixed``,
 both with the same ``seed`` (the learning rule's ``rng_seed``). After each training run the script records, per
 plastic projection, in mantissa steps: the mean signed weight difference (Lava minus reference), the mean absolute

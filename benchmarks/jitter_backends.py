@@ -28,9 +28,8 @@ def main(argv=None) -> dict:
     a = ap.parse_args(argv)
     from rankorder import backends
     from rankorder.experiments.common import add_noise
-    from rankorder.experiments.network import train_and_test
     from rankorder.experiments.objects import TRAVERSAL_OBJECTS
-    from rankorder.traversal import traversal_network
+    from rankorder.traversal import train_and_test, traversal_network
     from rankorder.traversal import jittered_onsets
 
     rng = np.random.default_rng(3)

@@ -104,9 +104,9 @@ def mid_data(seed: int):
 
 def measure(levels: int, ramp: int, shared: bool, data) -> dict:
     from rankorder import backends
-    from rankorder.experiments.network import class_weights, train_and_test
+    from rankorder.experiments.network import class_weights
     from rankorder.reports.counts import count_result
-    from rankorder.traversal import traversal_network
+    from rankorder.traversal import train_and_test, traversal_network
 
     train_x, train_y, test_x, test_y, algo_pred = data
     net = traversal_network(train_x.shape[2], int(train_y.max()) + 1, contacts=train_x.shape[1], levels=levels,

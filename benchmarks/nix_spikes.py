@@ -18,9 +18,8 @@ import numpy as np
 
 from rankorder import backends, io
 from rankorder.backends.neo_io import read_runs, write_results_nix
-from rankorder.experiments.network import train_and_test
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
-from rankorder.traversal import traversal_network
+from rankorder.traversal import train_and_test, traversal_network
 from rankorder.reports.counts import count_result
 
 OUT = Path(__file__).parent / "results" / "nix_spikes.json"

@@ -64,8 +64,7 @@ def task(n_features: int, n_classes: int, train: int, test: int, seed: int) -> t
 
 def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int,
           test_limit: int | None = None) -> None:
-    from rankorder.experiments.network import train_and_test
-    from rankorder.traversal import traversal_network
+    from rankorder.traversal import train_and_test, traversal_network
 
     from rankorder import backends
 

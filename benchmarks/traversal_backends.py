@@ -32,10 +32,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from rankorder import backends  # noqa: E402
-from rankorder.experiments.network import train_and_test  # noqa: E402
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
 from rankorder.io import write_json  # noqa: E402
-from rankorder.traversal import traversal_network  # noqa: E402
+from rankorder.traversal import train_and_test, traversal_network  # noqa: E402
 
 
 def experiment_data(seed: int, sigma: float, train: int, trials: int):

@@ -5,9 +5,8 @@ import numpy as np
 import pytest
 
 from rankorder import backends
-from rankorder.experiments.network import train_and_test
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
-from rankorder.traversal import traversal_network
+from rankorder.traversal import train_and_test, traversal_network
 
 lava = pytest.importorskip("lava")
 LAVA = backends.get("lava")

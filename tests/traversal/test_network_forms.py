@@ -7,7 +7,7 @@ from rankorder import backends
 from rankorder import traversal as tv
 from rankorder.algorithm import TemporalClassifier
 from rankorder.errors import RankorderError
-from rankorder.experiments.network import train_and_test
+from rankorder.traversal import train_and_test
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset, onsets
 
 

@@ -14,31 +14,7 @@ from rankorder import backends
 from rankorder.errors import RankorderError
 from rankorder.experiments.common import Options
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
-from rankorder.traversal import (check_onsets, params_of, plastic, teacher_bias, test_stimulus, training_stimulus,
-                                 traversal_network)
-
-
-def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
-                   training: list | None = None, train_onsets=None, test_onsets=None):
-    """Train ``compiled`` (a compiled traversal network) class by class, then run the test batch.
-
-    ``training``, if given, receives the learning runs' Results in order.
-    ``train_onsets`` / ``test_onsets`` (traversals, contacts), seconds: when
-    each contact arrives (default: the regular contact period).
-    """
-    net = compiled.network
-    if train_onsets is not None:  # refused before any run, with the traversal's index among all of them
-        check_onsets(net, train_onsets, len(train_x), "training traversal")
-    if test_onsets is not None:
-        check_onsets(net, test_onsets, len(test_x), "test traversal")
-    for c in range(params_of(net).n_classes):
-        on = None if train_onsets is None else np.asarray(train_onsets)[train_y == c]
-        stim, steps = training_stimulus(net, train_x[train_y == c], on)
-        r = compiled.run(steps, stim, learning=True, bias=teacher_bias(net, c))
-        if training is not None:
-            training.append(r)
-    stim, steps = test_stimulus(net, test_x, test_onsets)
-    return compiled.run(steps, stim, learning=False)
+from rankorder.traversal import params_of, plastic, train_and_test, traversal_network
 
 
 def trained_example(train: int, test: int, seed: int):
