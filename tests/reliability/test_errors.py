@@ -141,7 +141,7 @@ def test_an_overflowing_sigma_is_one_line_without_a_warning_or_an_array(tmp_path
     err = _refused(["experiment", "traversal", "--sigma", "1e308", "--trials", "2", "--train", "2", "--out",
                     tmp_path], "sigma = 1e+308 makes the noisy features overflow")
     assert "Warning" not in err and "[[" not in err
-    from rankorder.algorithm import validation
+    from rankorder import validation
 
     with pytest.raises(runs.RankorderError) as e:
         a = np.ones((300, 300))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 
 
 class LatencyDecoder:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 
 
 class _NearestCentroid:

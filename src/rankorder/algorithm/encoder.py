@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
+from rankorder.latency import rank_order_times
 
 
 class SpikeEncoder:
-    """Rank-order encoder: the strongest neuron fires first.
+    """Rank-order encoder: the strongest neuron fires first (the rule is :mod:`rankorder.latency`'s).
 
     Neuron ``i`` is active when ``x[i] > sparsity_threshold`` (strict). Active
     neurons are ranked by decreasing activation, ties broken by lower neuron
@@ -36,15 +37,7 @@ class SpikeEncoder:
 
         ``features`` may carry any leading batch axes; the last axis is neurons.
         """
-        x = check.features(features, "features", ndim=None)
-        n = x.shape[-1]
-        active = x > self.theta
-        key = np.where(active, -x, np.inf)
-        order = np.argsort(key, axis=-1, kind="stable")
-        ranks = np.empty(order.shape, dtype=float)
-        np.put_along_axis(ranks, order, np.broadcast_to(np.arange(n, dtype=float), order.shape), axis=-1)
-        n_active = active.sum(axis=-1, keepdims=True)
-        return np.where(active, self.tau_base * ranks / np.maximum(n_active, 1), np.nan)
+        return rank_order_times(features, self.tau_base, self.theta)
 
 
 def arrival_time(packet: dict[int, float]) -> float | None:

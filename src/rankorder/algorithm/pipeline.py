@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.algorithm.accumulator import AdaptiveEvidenceAccumulator, accumulate
 from rankorder.algorithm.decoder import LatencyDecoder
 from rankorder.algorithm.scoring import alignment, log_likelihood

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.plasticity import STDP
 
 TIMINGS = ("absolute", "relative")

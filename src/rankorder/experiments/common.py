@@ -10,7 +10,7 @@ import numpy as np
 
 from rankorder import io
 from rankorder import runs
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.reports.metrics import FORMAT
 from rankorder.reports.figures import pyplot  # noqa: F401 - the experiments' figures draw with it
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from rankorder.algorithm import AdaptiveEvidenceAccumulator, ExplorationStep, TemporalClassifier
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments import paper, progress
 from rankorder.experiments.common import Options, add_noise, markdown_table, pyplot
 from rankorder.experiments.objects import CONTACT_PERIOD, LAMBDA_OBJECTS, onsets

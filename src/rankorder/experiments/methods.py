@@ -41,7 +41,7 @@ import numpy as np
 
 from rankorder.algorithm import (DenseBaseline, LatencyDecoder, NormalisedTransitionBaseline, PipelineClassifier,
                                  TemporalClassifier, TransitionBaseline, accumulate, log_likelihood)
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.common import Options
 from rankorder.experiments.tasks import Traversals
 

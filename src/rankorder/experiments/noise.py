@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments import paper, progress, traversal
 from rankorder.experiments.common import Options, markdown_table, pct, pyplot
 

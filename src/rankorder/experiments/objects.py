@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.common import add_noise
 
 #: Section 4.2's surface features: smooth flat, curved junction, sharp edge.

@@ -22,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.tasks import Traversals
 
 #: name -> default size

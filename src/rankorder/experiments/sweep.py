@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from rankorder import io
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.budget import bounded, check_task_params
 from rankorder.cluster import client as cluster_client
 from rankorder.errors import reading

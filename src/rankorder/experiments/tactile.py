@@ -46,7 +46,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments import taxels
 from rankorder.experiments.taxels import TaxelPad
 from rankorder.experiments.tasks import Traversals, motor_onsets

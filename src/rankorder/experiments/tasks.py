@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.common import NOISE_MODELS, add_noise
 
 MAX_OBJECTS = 77  # Monty's YCB benchmark

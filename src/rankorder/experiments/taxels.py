@@ -32,7 +32,7 @@ from typing import Callable
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,7 @@ class LIF:
 
 @dataclass(frozen=True)
 class LatencyInput:
-    """Rank-order input: each contact's feature vector -> one spike packet (the algorithm's SpikeEncoder).
+    """Rank-order input: each contact's feature vector -> one spike packet (:mod:`rankorder.latency`'s rule).
 
     Contact ``t`` starts at ``t * contact_period``; its packet's spikes follow
     at the encoder's rank times (``tau_base * rank / n_active``).

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import SpikeEncoder
-from rankorder.algorithm import validation as vcheck
+from rankorder import validation as vcheck
 from rankorder.errors import RankorderError
+from rankorder.latency import rank_order_times
 from rankorder.model.populations import LatencyInput, SpikeInput
 
 
@@ -22,7 +22,7 @@ def latency_raster(inp: LatencyInput, features: object, dt: float, steps: int | 
     """
     x = vcheck.features(features, f"features for input {inp.name!r}", ndim=3, n=inp.size)
     trials, contacts, n = x.shape
-    times = SpikeEncoder(inp.tau_base, inp.threshold).encode_times(x)
+    times = rank_order_times(x, inp.tau_base, inp.threshold)
     times = times + inp.contact_period * np.arange(contacts)[None, :, None]
     needed = int(round(contacts * inp.contact_period / dt))
     steps = needed if steps is None else steps
@@ -57,8 +57,8 @@ def times_raster(spike_times: object, size: int, dt: float, steps: int, name: st
 def default_raster(inp: LatencyInput | SpikeInput, dt: float, steps: int, trials: int) -> np.ndarray:
     """What an input does when the stimulus names it not: its own spike times, else silence."""
     if isinstance(inp, SpikeInput) and inp.spike_times:
-        one = times_raster([inp.spike_times], inp.size, dt, steps, inp.name)
-        return np.broadcast_to(one, (trials, steps, inp.size))
+        single_trial = times_raster([inp.spike_times], inp.size, dt, steps, inp.name)
+        return np.broadcast_to(single_trial, (trials, steps, inp.size))
     return np.zeros((trials, steps, inp.size), dtype=bool)
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import SpikeEncoder
-from rankorder.algorithm import validation as vcheck
+from rankorder import validation as vcheck
 from rankorder.errors import RankorderError
+from rankorder.latency import rank_order_times
 from rankorder.model.network import Network
 from rankorder.traversal.parameters import TraversalParams, params_of
 
@@ -54,7 +54,7 @@ def _packet_raster(net: Network, p: TraversalParams, x: np.ndarray, onset_steps:
                    steps: int) -> np.ndarray:
     """Packets at their onset steps: a spike lands on ``onset_step + round(rank_time / dt)`` (relative timing exact)."""
     inp = net.input("contacts")
-    rank_times = SpikeEncoder(inp.tau_base, inp.threshold).encode_times(x)            # (trials, contacts, n)
+    rank_times = rank_order_times(x, inp.tau_base, inp.threshold)            # (trials, contacts, n)
     raster = np.zeros((x.shape[0], steps, x.shape[2]), dtype=bool)
     b, t, i = np.nonzero(~np.isnan(rank_times))
     raster[b, onset_steps[b, t] + np.rint(rank_times[b, t, i] / p.dt).astype(np.int64), i] = True

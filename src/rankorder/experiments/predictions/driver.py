@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments import methods as M
 from rankorder.experiments import perturb, progress, tactile
 from rankorder.experiments.common import Options, markdown_table, pyplot

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.common import markdown_table
 from rankorder.experiments.predictions.base import Curve
 from rankorder.experiments.predictions.stats import accuracy, confusion, fmt

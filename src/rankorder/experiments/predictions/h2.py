@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments import methods as M
 from rankorder.experiments import tasks
 from rankorder.experiments.common import markdown_table

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rankorder.algorithm import validation as check
+from rankorder import validation as check
 from rankorder.experiments.predictions.base import Hypothesis
 from rankorder.experiments.predictions.h1 import H1
 from rankorder.experiments.predictions.h2 import H2

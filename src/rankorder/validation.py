@@ -1,4 +1,5 @@
-"""Argument checks shared by the algorithm's components.
+"""Checks of numeric arguments (feature arrays, ranges, counts), shared by the algorithm, the stimuli and the
+experiments.
 
 Each check raises :class:`~rankorder.errors.RankorderError` (a ``ValueError``)
 whose message names the argument and the offending value.
