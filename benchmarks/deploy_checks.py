@@ -45,8 +45,8 @@ from rankorder.backends.pynn import translation as tr  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.deploy import spinnaker  # noqa: E402
 from rankorder.deploy.spinnaker import limits  # noqa: E402
-from rankorder.experiments.network import trained_example  # noqa: E402
-from rankorder.experiments.objects import NOISE_SIGMA, TRAVERSAL_OBJECTS, example_traversals  # noqa: E402
+from rankorder.conformance.scenarios import trained_example  # noqa: E402
+from rankorder.synthetic import NOISE_SIGMA, TRAVERSAL_OBJECTS, example_traversals  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
 from rankorder.traversal import test_stimulus  # noqa: E402
 
@@ -274,7 +274,7 @@ def _counts(raster: np.ndarray) -> list[int]:
 def loihi2_learning(net, train: int = 1, seed: int = 0, data_seed: int = 0, bundle_dir=None) -> dict:
     """The bundle's on-chip training of ``net`` (trained) against the lava backend's and the reference's."""
     from rankorder import backends
-    from rankorder.experiments.objects import dataset
+    from rankorder.synthetic import dataset
     from rankorder.runs import write_network
     from rankorder.traversal import params_of, teacher_bias, training_stimulus
 

@@ -46,7 +46,7 @@ MATCH = 0.01  # accuracies within 1 point are matched
 
 def task(n_features: int, n_classes: int, train: int, test_trials: int, seed: int) -> tuple:
     """This benchmark's traversals of a point: ``train`` per class, ``test_trials`` of random classes."""
-    from rankorder.experiments.common import add_noise
+    from rankorder.synthetic import add_noise
 
     rng = np.random.default_rng(seed)
     base = rng.random((n_classes, CONTACTS, n_features))

@@ -37,7 +37,7 @@ def compile_with(engine: str, net):
 
 
 def traversal_work(engine: str):
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset
     from rankorder.traversal import train_and_test, traversal_network
 
     rng = np.random.default_rng(0)

@@ -28,7 +28,7 @@ import common  # noqa: E402
 from rankorder import backends  # noqa: E402
 from rankorder.conformance import grading  # noqa: E402
 from rankorder.conformance.matrix import declaration  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset  # noqa: E402
 from rankorder.traversal import params_of, teacher_bias, training_stimulus, traversal_network  # noqa: E402
 
 

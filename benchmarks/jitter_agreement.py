@@ -59,7 +59,7 @@ def one_run(network: str, kind: str, param, seed: int) -> dict:
     from rankorder import backends
     from rankorder.algorithm import TemporalClassifier
     from rankorder.errors import RankorderError
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset
     from rankorder.traversal import train_and_test, traversal_network, with_leaking_latches
 
     rng = np.random.default_rng(seed)  # the experiment's order of draws: training set, test set, their onsets

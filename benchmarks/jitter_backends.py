@@ -27,8 +27,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--jitter", type=float, default=0.2)
     a = ap.parse_args(argv)
     from rankorder import backends
-    from rankorder.experiments.common import add_noise
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise
     from rankorder.traversal import train_and_test, traversal_network
     from rankorder.traversal import jittered_onsets
 

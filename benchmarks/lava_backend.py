@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from rankorder import backends
-from rankorder.experiments.common import add_noise
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS
+from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise
 from rankorder.io import write_json
 from rankorder.traversal import traversal_network
 from rankorder.traversal import teacher_bias, test_stimulus, training_stimulus

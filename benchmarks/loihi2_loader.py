@@ -28,8 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
-from rankorder.experiments.common import add_noise  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
+from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise  # noqa: E402
 from rankorder.traversal import traversal_network  # noqa: E402
 from rankorder.traversal import teacher_bias, test_stimulus, training_stimulus  # noqa: E402
 from rankorder.runs import write_network  # noqa: E402

@@ -75,7 +75,7 @@ def seed_data(seed: int):
     """The traversal experiment's data and algorithm decisions at ``seed`` (as traversal.evaluate draws them)."""
     from rankorder.algorithm import TemporalClassifier
     from rankorder.experiments.common import Options
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset, onsets
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset, onsets
 
     o = Options(backend="numpy", seed=seed)
     rng = np.random.default_rng(seed)
@@ -89,8 +89,7 @@ def seed_data(seed: int):
 def mid_data(seed: int):
     """Random objects at MID, drawn as benchmarks/scale.py draws them, and the algorithm's decisions."""
     from rankorder.algorithm import TemporalClassifier
-    from rankorder.experiments.common import add_noise
-    from rankorder.experiments.objects import onsets
+    from rankorder.synthetic import add_noise, onsets
 
     n_features, n_classes = MID
     rng = np.random.default_rng(seed)

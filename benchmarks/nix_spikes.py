@@ -18,7 +18,7 @@ import numpy as np
 
 from rankorder import backends, io
 from rankorder.backends.neo_io import read_runs, write_results_nix
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset
 from rankorder.traversal import train_and_test, traversal_network
 from rankorder.reports.counts import count_result
 

@@ -35,8 +35,7 @@ import common  # noqa: E402
 
 from rankorder import backends, io  # noqa: E402
 from rankorder.backends.numpy import split  # noqa: E402
-from rankorder.experiments.common import add_noise  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
+from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise  # noqa: E402
 from rankorder.traversal import test_stimulus, train_and_test, traversal_network  # noqa: E402
 
 OUT = common.RESULTS / "reference_batch.json"

@@ -52,7 +52,7 @@ def counts(n_features: int, n_classes: int) -> dict:
 
 def task(n_features: int, n_classes: int, train: int, test: int, seed: int) -> tuple:
     """A point's traversals: random objects of 3 contacts, ``train`` and ``test`` noisy traversals per class."""
-    from rankorder.experiments.common import add_noise
+    from rankorder.synthetic import add_noise
 
     rng = np.random.default_rng(seed)
     base = rng.random((n_classes, 3, n_features))

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from rankorder import backends  # noqa: E402
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E402
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset  # noqa: E402
 from rankorder.io import write_json  # noqa: E402
 from rankorder.traversal import train_and_test, traversal_network  # noqa: E402
 

@@ -74,8 +74,7 @@ def test_reference_precision_setting():
 
 
 def _trained(tmp_path):
-    from rankorder.experiments.common import add_noise
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise
 
     rng = np.random.default_rng(3)
     net = traversal_network(3, 2, levels=8)

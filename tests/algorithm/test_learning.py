@@ -4,7 +4,7 @@ import pytest
 from rankorder.algorithm import (AdaptiveEvidenceAccumulator, DenseBaseline, ExplorationStep, OrderedDenseBaseline,
                                  TemporalClassifier, accumulate, learn_weights, log_likelihood, score,
                                  stdp_update, stdp_window)
-from rankorder.experiments.objects import FEATURES, TRAVERSAL_OBJECTS, onsets
+from rankorder.synthetic import FEATURES, TRAVERSAL_OBJECTS, onsets
 from rankorder.plasticity import STDP
 
 

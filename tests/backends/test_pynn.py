@@ -68,7 +68,7 @@ def test_single_layer_spikes_equal_reference_on_nest():
 @pytest.fixture(scope="module")
 def traversal_runs():
     """A traversal network, one learning run per class (10 traversals), then 20 test trials per class."""
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+    from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset
     from rankorder.traversal import teacher_bias, test_stimulus, training_stimulus, traversal_network
 
     rng = np.random.default_rng(5)

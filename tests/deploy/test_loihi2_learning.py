@@ -12,7 +12,7 @@ import pytest
 from rankorder.backends.numpy import BACKEND as REFERENCE
 from rankorder.deploy.loihi2 import export
 from rankorder.errors import RankorderError
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset
 from rankorder.fixed_point import formats as F
 from rankorder.fixed_point import quantise
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput

@@ -8,7 +8,7 @@ nir = pytest.importorskip("nir")
 from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.errors import RankorderError  # noqa: E402
-from rankorder.experiments.network import trained_example  # noqa: E402
+from rankorder.conformance.scenarios import trained_example  # noqa: E402
 from rankorder.traversal import test_stimulus as make_test_stimulus  # noqa: E402
 
 

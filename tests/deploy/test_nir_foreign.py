@@ -32,7 +32,7 @@ if importlib.util.find_spec("spyx") is None or importlib.util.find_spec("jax") i
 
 from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
-from rankorder.experiments.network import trained_example  # noqa: E402
+from rankorder.conformance.scenarios import trained_example  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
 from rankorder.traversal import test_stimulus as make_test_stimulus  # noqa: E402
 

@@ -12,7 +12,7 @@ from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker import limits
 from rankorder.errors import RankorderError
 from rankorder.model import LIF, Network, Projection, SpikeInput
-from rankorder.experiments.objects import NOISY_TRIALS, example_traversals
+from rankorder.synthetic import NOISY_TRIALS, example_traversals
 from rankorder.traversal import traversal_network
 
 

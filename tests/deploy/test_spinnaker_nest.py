@@ -20,7 +20,7 @@ pytest.importorskip("pyNN.nest")
 
 import rankorder  # noqa: E402
 from rankorder.deploy import spinnaker  # noqa: E402
-from rankorder.experiments import objects  # noqa: E402
+from rankorder import synthetic  # noqa: E402
 from rankorder.backends.pynn.declared import TOLERANCES as PYNN_TOLERANCES  # noqa: E402
 
 ENV = {**os.environ, "PYTHONPATH": str(Path(rankorder.__file__).parents[1])}
@@ -50,7 +50,7 @@ def test_script_on_nest_agrees_with_the_reference(bundle):
     if importlib.util.find_spec("spynnaker") is not None:  # the export mapped it on the virtual board too
         assert json.loads((bundle / "mapping.json").read_text())["spinnaker1_virtual_board"]["application_cores"] > 0
     stim = json.loads((bundle / "data" / "stimulus.json").read_text())
-    assert len(stim["trials"]) == 2 + 2 * objects.NOISY_TRIALS
+    assert len(stim["trials"]) == 2 + 2 * synthetic.NOISY_TRIALS
     p = _script(bundle, "--simulator", "nest")
     assert p.returncode == 0, p.stderr[-2000:]
     res = json.loads((bundle / "results-nest.json").read_text())

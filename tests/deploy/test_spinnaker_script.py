@@ -16,7 +16,7 @@ from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker import schema
 from rankorder.deploy.spinnaker.checking import check_bundle
 from rankorder.errors import RankorderError
-from rankorder.experiments.objects import example_traversals
+from rankorder.synthetic import example_traversals
 from rankorder.model import LIF, Network, Projection, Readout, SpikeInput
 from rankorder.traversal import traversal_network
 

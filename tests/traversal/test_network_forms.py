@@ -8,7 +8,7 @@ from rankorder import traversal as tv
 from rankorder.algorithm import TemporalClassifier
 from rankorder.errors import RankorderError
 from rankorder.traversal import train_and_test
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset, onsets
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset, onsets
 
 
 def _traversals(seed=3, train=12, test=40):

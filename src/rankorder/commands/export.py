@@ -64,7 +64,7 @@ def export(source: Path = typer.Argument(..., help="A network file or a run dire
 def _options(target: str, net) -> dict:
     """What a target needs beyond the network: a SpiNNaker bundle of a traversal network runs the paper's objects."""
     if target == "spinnaker" and dict(net.metadata).get("builder") == "traversal_network":
-        from rankorder.experiments.objects import example_traversals
+        from rankorder.synthetic import example_traversals
         from rankorder.traversal import params_of
 
         return {"examples": example_traversals(params_of(net).n_classes)}

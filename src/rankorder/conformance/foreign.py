@@ -17,16 +17,15 @@ import numpy as np
 
 from rankorder.conformance import grading
 from rankorder.conformance.cell import Cell
+from rankorder.conformance.scenarios import trained_example
 from rankorder.errors import BackendUnavailable
+from rankorder.traversal import test_stimulus
 
 SCENARIO = "traversal_inference"
 
 
 def traversal_inference():
     """(network, steps, stimulus): the trained traversal network and its test traversals."""
-    from rankorder.experiments.network import trained_example
-    from rankorder.traversal import test_stimulus
-
     net, test_x, _ = trained_example(train=10, test=10, seed=4)
     stim, steps = test_stimulus(net, test_x)
     return net, steps, stim

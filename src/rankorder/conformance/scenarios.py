@@ -12,7 +12,8 @@ import numpy as np
 from rankorder.backends.numpy import BACKEND
 from rankorder.conformance.grading import activity
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
-from rankorder.traversal import teacher_bias, test_stimulus, training_stimulus, traversal_network
+from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise, dataset
+from rankorder.traversal import teacher_bias, test_stimulus, train_and_test, training_stimulus, traversal_network
 
 
 def _raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) -> np.ndarray:
@@ -74,9 +75,6 @@ def stdp_pairs():
 
 def traversal_small():
     """The traversal network: one learning run per class, then a batch of test trials."""
-    from rankorder.experiments.common import add_noise
-    from rankorder.experiments.objects import TRAVERSAL_OBJECTS
-
     rng = np.random.default_rng(7)
     net = traversal_network(3, 2, levels=8)
     runs = []
@@ -96,8 +94,6 @@ def traversal_trained(features: int = 8, classes: int = 2, test_per_class: int =
     random objects (seed ``seed``), trained on the reference (two noisy traversals per class, sigma 0.05), then
     one test run of ``test_per_class`` traversals per class: long trials (the readout ramp runs 2 F L + 2 steps),
     run back to back or side by side by each backend (inter-trial gaps, state carried from trial to trial)."""
-    from rankorder.experiments.common import add_noise
-
     rng = np.random.default_rng(seed)
     net = traversal_network(features, classes)
     base = rng.random((classes, 3, features))
@@ -110,6 +106,19 @@ def traversal_trained(features: int = 8, classes: int = 2, test_per_class: int =
     trained = net.with_weights(trainer.weights)
     stim, steps = test_stimulus(trained, test_x)
     return trained, [dict(steps=steps, stimulus=stim)]
+
+
+def trained_example(train: int, test: int, seed: int):
+    """The traversal experiment's network (3 features, its 2 objects, feature noise 0.05) trained on the
+    reference with ``train`` traversals per object, and ``test`` fresh traversals per object run on it:
+    (trained network, test traversals, test Result)."""
+    rng = np.random.default_rng(seed)
+    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, train, rng, "feature")
+    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, test, rng, "feature")
+    net = traversal_network(3, 2)
+    compiled = BACKEND.compile(net)
+    result = train_and_test(compiled, train_x, train_y, test_x)
+    return net.with_weights(compiled.weights), test_x, result
 
 
 def two_layers():

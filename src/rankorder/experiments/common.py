@@ -1,4 +1,4 @@
-"""Shared pieces of the synthetic experiments: options, noise, output files."""
+"""Shared pieces of the synthetic experiments: options and output files."""
 
 from __future__ import annotations
 
@@ -13,8 +13,7 @@ from rankorder import runs
 from rankorder import validation as check
 from rankorder.reports.metrics import FORMAT
 from rankorder.reports.figures import pyplot  # noqa: F401 - the experiments' figures draw with it
-
-NOISE_MODELS = ("feature", "multiplicative")
+from rankorder.synthetic import NOISE_MODELS
 
 
 @dataclass(frozen=True)
@@ -76,20 +75,6 @@ def check_backend_settings(backend: str, settings: dict) -> dict:
         raise check.RankorderError(f"backend {backend!r} takes no setting {unknown[0]!r} (given {given}); "
                                    f"its settings: {', '.join(declared) or 'none'}")
     return settings
-
-
-def add_noise(x: np.ndarray, sigma: float, model: str, rng: np.random.Generator) -> np.ndarray:
-    """``feature``: x + N(0, sigma) clipped at 0; ``multiplicative``: x * exp(N(0, sigma))."""
-    sigma = check.in_range(sigma, "sigma", 0.0, np.inf, hi_open=True)
-    if model not in NOISE_MODELS:
-        raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {model!r}")
-    z = rng.standard_normal(x.shape)
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, not warned about
-        noisy = np.clip(x + sigma * z, 0.0, None) if model == "feature" else x * np.exp(sigma * z)
-    if not np.all(np.isfinite(noisy)):
-        raise check.RankorderError(f"sigma = {sigma:g} makes the noisy features overflow ({model} noise reaches "
-                                   f"inf); use a smaller sigma")
-    return noisy
 
 
 def write_outputs(out: str | Path, name: str, result: dict, table: str,

@@ -19,8 +19,8 @@ import numpy as np
 from rankorder.algorithm import AdaptiveEvidenceAccumulator, ExplorationStep, TemporalClassifier
 from rankorder import validation as check
 from rankorder.experiments import paper, progress
-from rankorder.experiments.common import Options, add_noise, markdown_table, pyplot
-from rankorder.experiments.objects import CONTACT_PERIOD, LAMBDA_OBJECTS, onsets
+from rankorder.experiments.common import Options, markdown_table, pyplot
+from rankorder.synthetic import CONTACT_PERIOD, LAMBDA_OBJECTS, add_noise, onsets
 
 NAME = "lambda"
 KEYS = ("uniform", "moderate", "complex")

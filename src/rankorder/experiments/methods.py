@@ -224,7 +224,7 @@ def decide(method: str, train: Traversals, test: Traversals, *, options: Options
             raise check.RankorderError("method 'network' takes no spike-time perturbation (its spikes are "
                                        "simulated from the features); use another perturbation")
         from rankorder.experiments.network import network_decisions
-        from rankorder.experiments.objects import onsets as regular_onsets
+        from rankorder.synthetic import onsets as regular_onsets
 
         # the hook takes one onset vector for every traversal: the regular contact period. With the default
         # relative timing the algorithm's decisions do not depend on onsets.

@@ -13,21 +13,7 @@ import numpy as np
 from rankorder import backends
 from rankorder.errors import RankorderError
 from rankorder.experiments.common import Options
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
 from rankorder.traversal import params_of, plastic, train_and_test, traversal_network
-
-
-def trained_example(train: int, test: int, seed: int):
-    """The traversal experiment's network (3 features, its 2 objects, feature noise 0.05) trained on the
-    reference with ``train`` traversals per object, and ``test`` fresh traversals per object run on it:
-    (trained network, test traversals, test Result)."""
-    rng = np.random.default_rng(seed)
-    train_x, train_y = dataset(TRAVERSAL_OBJECTS, 0.05, train, rng, "feature")
-    test_x, _ = dataset(TRAVERSAL_OBJECTS, 0.05, test, rng, "feature")
-    net = traversal_network(3, 2)
-    compiled = backends.get("numpy").compile(net)
-    result = train_and_test(compiled, train_x, train_y, test_x)
-    return net.with_weights(compiled.weights), test_x, result
 
 
 def class_weights(net, weights: dict[str, np.ndarray]) -> np.ndarray:

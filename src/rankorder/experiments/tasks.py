@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from rankorder import validation as check
-from rankorder.experiments.common import NOISE_MODELS, add_noise
+from rankorder.synthetic import NOISE_MODELS, add_noise
 
 MAX_OBJECTS = 77  # Monty's YCB benchmark
 ARRANGEMENTS = ("line", "jitter", "circle", "grid")

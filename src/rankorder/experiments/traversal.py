@@ -11,7 +11,7 @@ from rankorder.algorithm import (DenseBaseline, NormalisedTransitionBaseline, Or
 from rankorder.experiments import paper
 from rankorder.experiments.classify import temporal_decisions
 from rankorder.experiments.common import Options, markdown_table, pct, pyplot
-from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset, onsets
+from rankorder.synthetic import TRAVERSAL_OBJECTS, dataset, onsets
 from rankorder.traversal import TraversalParams, jittered_onsets
 
 NAME = "traversal"

@@ -1,4 +1,4 @@
-"""The paper's synthetic objects (Section 4.2) and noisy traversals of them."""
+"""The paper's synthetic objects (Section 4.2), feature noise, and noisy traversals of the objects."""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from rankorder import validation as check
-from rankorder.experiments.common import add_noise
 
 #: Section 4.2's surface features: smooth flat, curved junction, sharp edge.
 FEATURES = {
@@ -19,6 +18,8 @@ FEATURES = {
 #: Default time between contact onsets (s): longer than a packet (tau_base = 10 ms),
 #: inside the STDP window (tau = 20 ms).
 CONTACT_PERIOD = 0.020
+
+NOISE_MODELS = ("feature", "multiplicative")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,20 @@ LAMBDA_OBJECTS = (SyntheticObject("uniform (S-S-S)", "SSS"), SyntheticObject("mo
 
 def onsets(k: int, period: float = CONTACT_PERIOD) -> np.ndarray:
     return period * np.arange(k, dtype=float)
+
+
+def add_noise(x: np.ndarray, sigma: float, model: str, rng: np.random.Generator) -> np.ndarray:
+    """``feature``: x + N(0, sigma) clipped at 0; ``multiplicative``: x * exp(N(0, sigma))."""
+    sigma = check.in_range(sigma, "sigma", 0.0, np.inf, hi_open=True)
+    if model not in NOISE_MODELS:
+        raise check.RankorderError(f"noise_model must be one of {NOISE_MODELS}, got {model!r}")
+    z = rng.standard_normal(x.shape)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, not warned about
+        noisy = np.clip(x + sigma * z, 0.0, None) if model == "feature" else x * np.exp(sigma * z)
+    if not np.all(np.isfinite(noisy)):
+        raise check.RankorderError(f"sigma = {sigma:g} makes the noisy features overflow ({model} noise reaches "
+                                   f"inf); use a smaller sigma")
+    return noisy
 
 
 def dataset(objects: tuple[SyntheticObject, ...], sigma: float, trials: int, rng: np.random.Generator,
