@@ -129,13 +129,13 @@ def _chain(n):
     return Network(pops, (SpikeInput("in", 1),), tuple(projs))
 
 
-def test_layered_widens_by_exactly_the_declared_lag_per_layer():
+def test_widen_first_step_widens_by_exactly_the_declared_lag_per_layer():
     net = _chain(3)
     assert grading.depths(net) == {"p1": 1, "p2": 2, "p3": 3}
-    assert grading.layered({"count": 1, "first_step": 2}, net, 1) == {"count": 1,
+    assert grading.widen_first_step({"count": 1, "first_step": 2}, net, 1) == {"count": 1,
                                                                       "first_step": {"p1": 2, "p2": 3, "p3": 4}}
-    assert grading.layered({"first_step": 0}, net, 3)["first_step"] == {"p1": 0, "p2": 3, "p3": 6}
-    assert grading.layered({"first_step": 1}, net, 0) == {"first_step": 1}
+    assert grading.widen_first_step({"first_step": 0}, net, 3)["first_step"] == {"p1": 0, "p2": 3, "p3": 6}
+    assert grading.widen_first_step({"first_step": 1}, net, 0) == {"first_step": 1}
 
 
 def test_a_second_layer_one_step_later_than_its_lag_fails():
@@ -147,7 +147,7 @@ def test_a_second_layer_one_step_later_than_its_lag_fails():
             late.append(dataclasses.replace(r, spikes=dict(r.spikes, b=s[s[:, 1] < r.steps])))
         err = grading.measure(ref, late)
         assert err["first_step_by_population"] == {"a": 0, "b": shift, "in": 0}
-        tol = grading.layered({"count": 5, "first_step": 0}, net, 1)
+        tol = grading.widen_first_step({"count": 5, "first_step": 0}, net, 1)
         assert grading.grade(err, tol) == grade, (shift, tol, err)
 
 

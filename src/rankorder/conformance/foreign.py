@@ -38,7 +38,8 @@ def claims(row, ref, got) -> dict:
     out = {f"exact:{p}": err["spikes_by_population"][p] == [0, 0] for p in pops}
     for p in row.first_spike:
         out[f"no missing spike:{p}"] = err["spikes_by_population"][p][0] == 0
-        out[f"first spikes:{p}"] = bool(np.array_equal(grading._first(ref.raster(p)), grading._first(got.raster(p))))
+        out[f"first spikes:{p}"] = bool(np.array_equal(grading.first_spike_steps(ref.raster(p)),
+                                                       grading.first_spike_steps(got.raster(p))))
     equal = int((ref.decisions() == got.decisions()).sum())
     err["decisions_equal"] = [equal, ref.trials]
     if row.decisions is not None:
@@ -47,10 +48,10 @@ def claims(row, ref, got) -> dict:
 
 
 def grade(row, ref, got) -> tuple[str, dict]:
-    m = claims(row, ref, got)
-    if m["errors"]["spikes_differ"] == 0 and m["errors"]["weights_equal"]:
-        return "exact", m
-    return ("within" if row.level == "within" and all(m["claims"].values()) else "fail"), m
+    measured = claims(row, ref, got)
+    if measured["errors"]["spikes_differ"] == 0 and measured["errors"]["weights_equal"]:
+        return "exact", measured
+    return ("within" if row.level == "within" and all(measured["claims"].values()) else "fail"), measured
 
 
 def cell(row, built=None) -> Cell:
@@ -58,20 +59,20 @@ def cell(row, built=None) -> Cell:
     from rankorder.backends.numpy import BACKEND as REFERENCE
     from rankorder.deploy.nir import consumers
 
-    c = Cell(SCENARIO, "nir", row.id, "unavailable", row.level, row.to_json(), {}, row.reason)
+    row_cell = Cell(SCENARIO, "nir", row.id, "unavailable", row.level, row.to_json(), {}, row.reason)
     try:
         consumers.interpreter(row.consumer)
     except BackendUnavailable as e:
-        c.reason = str(e)
-        return c
+        row_cell.reason = str(e)
+        return row_cell
     net, steps, stim = built if built is not None else traversal_inference()
     t0 = time.perf_counter()
     ref = REFERENCE.compile(net).run(steps, stim)
     got = consumers.result(net, row.consumer, steps, stim)
-    c.seconds = time.perf_counter() - t0
-    c.grade, m = grade(row, ref, got)
-    c.errors = {**m["errors"], "claims": m["claims"]}
-    return c
+    row_cell.seconds = time.perf_counter() - t0
+    row_cell.grade, measured = grade(row, ref, got)
+    row_cell.errors = {**measured["errors"], "claims": measured["claims"]}
+    return row_cell
 
 
 def cells() -> list[Cell]:

@@ -37,7 +37,8 @@ SPIKE_TOLERANCES = ("spikes_differ", "count")
 SPREAD_TOLERANCES = ("weight", "weight_mean")
 
 
-def _first(raster: np.ndarray) -> np.ndarray:
+def first_spike_steps(raster: np.ndarray) -> np.ndarray:
+    """(trials, neurons): each neuron's first spike step in each trial of a raster, -1 where it never fires."""
     return np.where(raster.any(axis=1), raster.argmax(axis=1), -1)
 
 
@@ -69,9 +70,9 @@ def measure(refs: Sequence, gots: Sequence) -> dict:
             raise ValueError(f"results record different populations: {sorted(ref.spikes)} against "
                              f"{sorted(got.spikes)}")
         for pop in ref.spikes:
-            a = set(map(tuple, ref.spikes[pop].tolist()))
-            b = set(map(tuple, got.spikes[pop].tolist()))
-            missing, extra = len(a - b), len(b - a)
+            ref_spikes = set(map(tuple, ref.spikes[pop].tolist()))
+            got_spikes = set(map(tuple, got.spikes[pop].tolist()))
+            missing, extra = len(ref_spikes - got_spikes), len(got_spikes - ref_spikes)
             err["spikes_missing"] += missing
             err["spikes_extra"] += extra
             err["spikes_differ"] += missing + extra
@@ -79,31 +80,31 @@ def measure(refs: Sequence, gots: Sequence) -> dict:
             seen[0] += missing
             seen[1] += extra
             err["count"] = max(err["count"], int(np.abs(ref.counts(pop) - got.counts(pop)).max(initial=0)))
-            fr, fg = _first(ref.raster(pop)), _first(got.raster(pop))
-            both = (fr >= 0) & (fg >= 0)
-            d = int(np.abs(fr[both] - fg[both]).max(initial=0))
-            by_pop[pop] = max(by_pop.get(pop, 0), d)
-        for name, wr in ref.weights.items():
-            wg = got.weights[name]
+            first_ref, first_got = first_spike_steps(ref.raster(pop)), first_spike_steps(got.raster(pop))
+            both = (first_ref >= 0) & (first_got >= 0)
+            moved = int(np.abs(first_ref[both] - first_got[both]).max(initial=0))
+            by_pop[pop] = max(by_pop.get(pop, 0), moved)
+        for name, w_ref in ref.weights.items():
+            w_got = got.weights[name]
             proj = ref.network.projection(name)
-            diff = np.abs(wg - wr)
-            if not np.allclose(wg, wr, rtol=EXACT_WEIGHT_RTOL, atol=1e-12):
+            diff = np.abs(w_got - w_ref)
+            if not np.allclose(w_got, w_ref, rtol=EXACT_WEIGHT_RTOL, atol=1e-12):
                 err["weights_equal"] = False
             span = max(proj.plasticity.w_max - proj.plasticity.w_min, 1e-12)
             err["weight"] = max(err["weight"], float(diff.max(initial=0.0) / span))
-            on = diff[proj.mask]
-            err["weight_mean"] = max(err["weight_mean"], float(on.mean() / span) if on.size else 0.0)
+            on_synapses = diff[proj.mask]
+            err["weight_mean"] = max(err["weight_mean"], float(on_synapses.mean() / span) if on_synapses.size else 0.0)
             if gains is None:
                 err["weight_bias_steps"] = None
-            elif err["weight_bias_steps"] is not None and on.size:
-                bias = float((wg - wr)[proj.mask].mean() * gains[name])
+            elif err["weight_bias_steps"] is not None and on_synapses.size:
+                bias = float((w_got - w_ref)[proj.mask].mean() * gains[name])
                 if abs(bias) > abs(err["weight_bias_steps"]):
                     err["weight_bias_steps"] = bias
             if ref.weight_history is not None and got.weight_history is not None:  # both recorded every step
-                hr, hg = ref.weight_history[name], got.weight_history[name]
-                if not np.allclose(hg, hr, rtol=EXACT_WEIGHT_RTOL, atol=1e-12):
+                history_ref, history_got = ref.weight_history[name], got.weight_history[name]
+                if not np.allclose(history_got, history_ref, rtol=EXACT_WEIGHT_RTOL, atol=1e-12):
                     err["weights_equal"] = False
-                err["weight"] = max(err["weight"], float(np.abs(hg - hr).max(initial=0.0) / span))
+                err["weight"] = max(err["weight"], float(np.abs(history_got - history_ref).max(initial=0.0) / span))
     err["first_step"] = max(by_pop.values(), default=0)
     err["first_step_by_population"] = by_pop
     return err
@@ -116,11 +117,11 @@ def depths(network) -> dict[str, int]:
     into = {n: {pr.pre for pr in network.projections if pr.post == n and pr.pre in pops} for n in pops}
     depth = {n: 1 for n in pops}
     for _ in range(len(pops)):
-        depth = {n: min(len(pops), 1 + max((depth[q] for q in into[n]), default=0)) for n in pops}
+        depth = {n: min(len(pops), 1 + max((depth[pre] for pre in into[n]), default=0)) for n in pops}
     return depth
 
 
-def layered(tolerances: Mapping, network, lag_per_layer: int) -> dict:
+def widen_first_step(tolerances: Mapping, network, lag_per_layer: int) -> dict:
     """``tolerances`` with ``first_step`` per population, widened by exactly ``lag_per_layer`` per layer beyond
     the first: a population at depth d (``depths``) gets ``first_step + lag_per_layer * (d - 1)``."""
     tol = dict(tolerances)

@@ -45,7 +45,7 @@ def run_cell(backend_name: str, cfg: Configuration, scenario: str, built=None, q
     net, runs = built if built is not None else scenarios.ALL[scenario](*(size or ()))
     learns = any(r.get("learning") for r in runs)
     declared, tol, reason = cfg.expected(scenario, learns)
-    tol = grading.layered(tol, net, cfg.lag_per_layer)
+    tol = grading.widen_first_step(tol, net, cfg.lag_per_layer)
     cell = Cell(scenario, backend_name, cfg.id, "unavailable", declared, tol, {}, reason, size=size)
     try:
         backend = backends.get(backend_name)
@@ -80,7 +80,7 @@ def scenario_names(cfg: Configuration, quick: bool) -> list[str]:
     sized = [s for s in scenarios.SIZED if cfg.sizes.get("quick") is not None and cfg.quick != "none"]
     if cfg.quick == "all":
         return [s for s in scenarios.ALL if s not in scenarios.SIZED] + sized
-    return list(scenarios.SMALL) + sized if cfg.quick == "small" else []
+    return list(scenarios.QUICK_SMALL) + sized if cfg.quick == "small" else []
 
 
 def matrix(quick: bool = False, names: Iterable[str] | None = None, seeds=RANDOM_SEEDS) -> list[Cell]:
@@ -90,8 +90,8 @@ def matrix(quick: bool = False, names: Iterable[str] | None = None, seeds=RANDOM
     cells = []
     backend_names = names if names is None else [n for n in names if n != "nir"]
     for name, cfg in (configurations(backend_names) if backend_names != [] else []):
-        for scen in scenario_names(cfg, quick):
-            cells.append(run_cell(name, cfg, scen, quick=quick))
+        for scenario in scenario_names(cfg, quick):
+            cells.append(run_cell(name, cfg, scenario, quick=quick))
         if quick and cfg.quick != "all":
             continue
         for seed in seeds[:1] if quick else seeds:

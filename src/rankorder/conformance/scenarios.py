@@ -16,7 +16,8 @@ from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise, dataset
 from rankorder.traversal import teacher_bias, test_stimulus, train_and_test, training_stimulus, traversal_network
 
 
-def _raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) -> np.ndarray:
+def _spike_raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) -> np.ndarray:
+    """A (trials, steps, n) raster with the same (step, neuron) ``spikes`` in every trial."""
     r = np.zeros((trials, steps, n), dtype=bool)
     for k, i in spikes:
         r[:, k, i] = True
@@ -26,7 +27,7 @@ def _raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) 
 def single_lif():
     net = Network((LIF("n", 1, du=0.5, dv=0.2, vth=1.0),), (SpikeInput("in", 1),),
                   (Projection("p", "in", "n", "all_to_all", 0.6),))
-    return net, [dict(steps=30, stimulus={"in": _raster(30, 1, [(1, 0), (2, 0), (3, 0), (10, 0), (20, 0)])})]
+    return net, [dict(steps=30, stimulus={"in": _spike_raster(30, 1, [(1, 0), (2, 0), (3, 0), (10, 0), (20, 0)])})]
 
 
 def delays_and_inhibition():
@@ -35,7 +36,7 @@ def delays_and_inhibition():
                   (Projection("e", "in", "a", "one_to_one", 1.0, delay=1),
                    Projection("d", "a", "b", "all_to_all", np.array([[0.5, 0.2], [0.3, 0.9]]), delay=4),
                    Projection("i", "in", "b", "one_to_one", 0.4, delay=7, sign="inhibitory")))
-    stim = _raster(40, 2, [(0, 0), (3, 1), (5, 0), (6, 1), (20, 0), (21, 1), (22, 0)], trials=3)
+    stim = _spike_raster(40, 2, [(0, 0), (3, 1), (5, 0), (6, 1), (20, 0), (21, 1), (22, 0)], trials=3)
     stim[1] = np.roll(stim[1], 2, axis=0)
     return net, [dict(steps=40, stimulus={"in": stim})]
 
@@ -44,7 +45,7 @@ def refractory_and_reset():
     net = Network((LIF("r", 1, du=0.0, dv=0.0, vth=1.0, bias=0.4, refractory=3),
                    LIF("z", 1, du=0.0, dv=0.5, vth=1.2, bias=0.2, reset_interval=7, reset_offset=2)),
                   (SpikeInput("in", 1),), (Projection("p", "in", "z", "all_to_all", 0.5),))
-    return net, [dict(steps=30, stimulus={"in": _raster(30, 1, [(1, 0), (4, 0), (9, 0)])})]
+    return net, [dict(steps=30, stimulus={"in": _spike_raster(30, 1, [(1, 0), (4, 0), (9, 0)])})]
 
 
 def periodic_reset():
@@ -54,9 +55,9 @@ def periodic_reset():
     time must pad)."""
     net = Network((LIF("z", 2, du=1.0, dv=0.0, vth=0.9, bias=[0.25, 0.125], reset_interval=5, reset_offset=2),),
                   (SpikeInput("in", 2),), (Projection("p", "in", "z", "one_to_one", 0.5),))
-    first = _raster(23, 2, [(0, 0), (9, 1), (15, 0), (16, 1)], trials=2)
+    first = _spike_raster(23, 2, [(0, 0), (9, 1), (15, 0), (16, 1)], trials=2)
     first[1] = np.roll(first[1], 1, axis=0)
-    second = _raster(17, 2, [(3, 1), (8, 0), (9, 0)], trials=2)  # as many trials: the same batch runs on
+    second = _spike_raster(17, 2, [(3, 1), (8, 0), (9, 0)], trials=2)  # as many trials: the same batch runs on
     second[1] = np.roll(second[1], 2, axis=0)
     return net, [dict(steps=23, stimulus={"in": first}), dict(steps=17, stimulus={"in": second})]
 
@@ -67,8 +68,8 @@ def stdp_pairs():
     net = Network((LIF("post", 2, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("pre", 3), SpikeInput("teach", 2)),
                   (Projection("w", "pre", "post", "all_to_all", 0.2, plasticity=stdp),
                    Projection("t", "teach", "post", "one_to_one", 1.0)))
-    pre = _raster(40, 3, [(2, 0), (5, 1), (9, 2), (15, 0), (15, 1), (30, 2)])
-    teach = _raster(40, 2, [(3, 0), (8, 1), (14, 0), (14, 1), (25, 0)])
+    pre = _spike_raster(40, 3, [(2, 0), (5, 1), (9, 2), (15, 0), (15, 1), (30, 2)])
+    teach = _spike_raster(40, 2, [(3, 0), (8, 1), (14, 0), (14, 1), (25, 0)])
     return net, [dict(steps=40, stimulus={"pre": pre, "teach": teach}, learning=True, record_weights=True),
                  dict(steps=40, stimulus={"pre": pre, "teach": teach}, learning=False)]
 
@@ -127,7 +128,8 @@ def two_layers():
                   (SpikeInput("in", 3),),
                   (Projection("ia", "in", "a", "one_to_one", 0.9),
                    Projection("ab", "a", "b", "all_to_all", np.array([[0.7, 0.2], [0.3, 0.6], [0.4, 0.4]]), delay=2)))
-    stim = _raster(40, 3, [(1, 0), (2, 1), (3, 2), (12, 1), (13, 1), (20, 0), (21, 2), (30, 0), (30, 1)], trials=2)
+    stim = _spike_raster(40, 3, [(1, 0), (2, 1), (3, 2), (12, 1), (13, 1), (20, 0), (21, 2), (30, 0), (30, 1)],
+                         trials=2)
     stim[1] = np.roll(stim[1], 3, axis=0)
     return net, [dict(steps=40, stimulus={"in": stim})]
 
@@ -138,14 +140,14 @@ def random_network(seed: int, plastic: bool):
     generator) until the reference's run spikes in every population and, if plastic, changes a weight."""
     rng = np.random.default_rng(seed)
     for _ in range(200):
-        net, runs = _draw(rng, plastic)
+        net, runs = _draw_network(rng, plastic)
         compiled = BACKEND.compile(net)
         if not activity([compiled.run(**r) for r in runs], runs):
             return net, runs
     raise RuntimeError(f"no active random network from seed {seed}")
 
 
-def _draw(rng, plastic: bool):
+def _draw_network(rng, plastic: bool):
     n_in = int(rng.integers(1, 3))
     inputs = tuple(SpikeInput(f"in{i}", int(rng.integers(1, 5))) for i in range(n_in))
     pops = tuple(LIF(f"p{i}", int(rng.integers(1, 6)), du=float(rng.choice([0.0, 0.2, 1.0])),
@@ -176,11 +178,12 @@ def _draw(rng, plastic: bool):
     return net, [dict(steps=steps, stimulus=stim, learning=plastic)]
 
 
-HAND = {"single_lif": single_lif, "delays_and_inhibition": delays_and_inhibition,
+HAND_MADE = {"single_lif": single_lif, "delays_and_inhibition": delays_and_inhibition,
         "refractory_and_reset": refractory_and_reset, "periodic_reset": periodic_reset, "stdp_pairs": stdp_pairs,
         "two_layers": two_layers}
-SMALL = ("single_lif", "delays_and_inhibition", "periodic_reset", "stdp_pairs", "two_layers")
-ALL = {**HAND, "traversal_small": traversal_small, "traversal_trained": traversal_trained}
+#: the scenarios a configuration whose quick mode is "small" runs in `make test`
+QUICK_SMALL = ("single_lif", "delays_and_inhibition", "periodic_reset", "stdp_pairs", "two_layers")
+ALL = {**HAND_MADE, "traversal_small": traversal_small, "traversal_trained": traversal_trained}
 #: populations a scenario leaves silent by design (tests/conformance/test_activity.py): a test run has no teacher
 SILENT = {"traversal_trained": ("teach",)}
 #: scenarios whose size each configuration declares (``Configuration.sizes``: (features, classes, test per class))

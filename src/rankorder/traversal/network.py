@@ -91,7 +91,8 @@ def traversal_network(n_features: int, n_classes: int, **kwargs) -> Network:
         Projection("keep", "hold", "hold", "one_to_one", 1.0, delay=1),  # a released latch: cancels release_end
         Projection("release", "tick", "hold", "explicit", 1.0, delay=1, mask=tick_to_slot),
         Projection("release_end", "tick", "hold", "explicit", 1.0, delay=2, sign="inhibitory", mask=tick_to_slot),
-        Projection("replay", "hold", "previous", "explicit", 1.0, delay=1, mask=slot.reshape(-1, 1) // K == np.arange(n)),
+        Projection("replay", "hold", "previous", "explicit", 1.0, delay=1,
+                   mask=slot.reshape(-1, 1) // K == np.arange(n)),
         # the end of a traversal: a release of every latch (the set ones fire and reset, the others get +1 - 1),
         # and previous muted in the step their spikes arrive (at most K latches of one feature are set)
         Projection("forget_release", "forget", "hold", "all_to_all", 1.0, delay=1),

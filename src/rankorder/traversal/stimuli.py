@@ -44,7 +44,8 @@ def _onset_steps(p: TraversalParams, onsets, trials: int, what: str = "traversal
     short = np.argwhere(np.diff(steps, axis=1) < p.min_interval_steps)
     if short.size:
         b, t = (int(v) for v in short[0])
-        raise RankorderError(f"{what} {b}, contact {t + 1} comes {times[b, t + 1] - times[b, t]:g} s after contact {t}; "
+        gap = times[b, t + 1] - times[b, t]
+        raise RankorderError(f"{what} {b}, contact {t + 1} comes {gap:g} s after contact {t}; "
                              f"the network needs at least {p.min_interval_steps * p.dt:g} s between contacts "
                              f"(2 K - 1 steps, docs/network.md)")
     return steps
