@@ -1,13 +1,21 @@
-"""No import inside a function hides a cycle: with every import of a rankorder module hoisted to the top of
-its file, the modules still form an acyclic graph (lazy imports are only for start-up time or optional
-dependencies)."""
+"""The packages' layers: README.md's table of rows, where a package imports only from the rows below its own,
+holds for every import of every module, wherever in its file the import stands; and no import inside a function
+hides a cycle (with every import of a rankorder module hoisted to the top of its file, the modules still form an
+acyclic graph: lazy imports are only for start-up time or optional dependencies)."""
 
 import ast
+import re
 from pathlib import Path
 
 import rankorder
 
 ROOT = Path(rankorder.__file__).parent
+README = ROOT.parents[1] / "README.md"
+#: upward imports that are known and on their way out: (importing package, imported package) -> which modules
+KNOWN_UPWARD = {
+    # deploy/spinnaker/__init__.py and deploy/loihi2/bundle.py read a traversal network's parameters
+    ("deploy", "traversal"): "deploy.spinnaker and deploy.loihi2.bundle import rankorder.traversal",
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -74,6 +82,60 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             visit(v)
     return out
+
+
+def layers(text: str) -> dict[str, int]:
+    """Package -> its row in the table under README's "### Layers" heading (``| row | `a`, `b` | ... |``)."""
+    section = text.split("### Layers", 1)[1].split("\n#", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 2 and cells[0].isdigit():
+            for name in re.findall(r"`(\w+)`", cells[1]):
+                assert name not in rows, f"{name} stands on two rows of the table"
+                rows[name] = int(cells[0])
+    return rows
+
+
+def package_of(module: str) -> str:
+    """``rankorder.a.b`` -> ``a``: the package (or top-level module) a module belongs to."""
+    return module.split(".")[1]
+
+
+def upward_imports(graph: dict[str, set[str]], rows: dict[str, int]) -> dict[tuple[str, str], list[str]]:
+    """(importing package, imported package) -> the modules' imports that do not go to a lower row."""
+    out: dict[tuple[str, str], list[str]] = {}
+    for module, targets in graph.items():
+        if module == "rankorder":
+            continue
+        for target in targets:
+            a, b = package_of(module), package_of(target)
+            if a != b and rows[b] >= rows[a]:
+                out.setdefault((a, b), []).append(f"{module} -> {target}")
+    return out
+
+
+def test_every_package_stands_on_one_row_of_the_table():
+    packages = {package_of(m) for m in import_graph() if m != "rankorder"}
+    assert set(layers(README.read_text())) == packages
+
+
+def test_no_package_imports_upward_or_across_its_row():
+    found = upward_imports(import_graph(), layers(README.read_text()))
+    assert {pair: sorted(mods) for pair, mods in found.items() if pair not in KNOWN_UPWARD} == {}
+
+
+def test_the_check_finds_an_upward_import_and_one_across_a_row():
+    rows = {"model": 3, "algorithm": 3, "backends": 5}
+    graph = {"rankorder.model.a": {"rankorder.backends.numpy"}, "rankorder.backends.numpy": {"rankorder.model.a"},
+             "rankorder.algorithm.b": {"rankorder.model.a"}}
+    assert upward_imports(graph, rows) == {("model", "backends"): ["rankorder.model.a -> rankorder.backends.numpy"],
+                                           ("algorithm", "model"): ["rankorder.algorithm.b -> rankorder.model.a"]}
+
+
+def test_the_table_is_read_from_readme():
+    rows = layers(README.read_text())
+    assert rows["errors"] == 0 and rows["model"] == rows["algorithm"] < rows["backends"] < rows["cli"]
 
 
 def test_no_import_cycle_even_with_function_level_imports_hoisted():
