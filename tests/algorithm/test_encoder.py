@@ -90,3 +90,19 @@ def test_latency_decoder():
         LatencyDecoder().decode_displacement(-1.0, 0.0)
     with pytest.raises(ValueError, match="assumed_velocity"):
         LatencyDecoder(0)
+
+
+def test_the_models_latency_input_and_the_traversal_stimulus_follow_the_encoders_rule():
+    """One rule (rankorder.latency) for all three: a latency input's threshold and tau_base, not the encoder's
+    defaults, decide who fires and when."""
+    from rankorder.model import LatencyInput, latency_raster
+    from rankorder.traversal import test_stimulus, traversal_network
+
+    x = np.array([[[0.25, 0.9, 0.35, 0.05, 0.6]] * 3])                # 0.25 is active at 0.1, silent at 0.3
+    times = SpikeEncoder(0.02, 0.3).encode_times(x[0, 0])
+    assert np.isnan(times[[0, 3]]).all() and np.allclose(times[[1, 4, 2]], [0.0, 0.02 / 3, 0.04 / 3])
+    raster = latency_raster(LatencyInput("c", 5, contact_period=0.05, tau_base=0.02, threshold=0.3), x, 0.001)
+    assert {(int(k), int(i)) for k, i in np.argwhere(raster[0, :50])} == {(0, 1), (7, 4), (13, 2)}
+    net = traversal_network(5, 2, tau_base=0.02, contact_period=0.06)   # its input's threshold: 0.1
+    stim, _ = test_stimulus(net, x)
+    assert {(int(k), int(i)) for k, i in np.argwhere(stim["contacts"][0, :60])} == {(0, 1), (5, 4), (10, 2), (15, 0)}
