@@ -20,13 +20,34 @@ class STDP:
 
     Times in seconds; the window is ``A_plus * exp(-dt / tau_plus)`` for
     pre-before-post and ``-A_minus * exp(dt / tau_minus)`` for post-before-pre.
+
+    One step ``k`` of a plastic projection with learning on, after every
+    projection has sent its step-``k`` spikes (Lava's ``LearningDense`` with a
+    ``Loihi2FLearningRule``, ``floating_pt``, ``t_epoch = 1``; docs/semantics.md
+    quotes this block)::
+
+        x = x * exp(-dt / tau_plus)  + s_pre[k]            # pre trace, impulse 1
+        y = y * exp(-dt / tau_minus) + s_post[k]           # post trace, impulse 1
+        W += A_plus * outer(x, s_post[k]) - A_minus * outer(s_pre[k], y)
+        W = clip(W, w_min, w_max)      on existing synapses; absent ones stay 0
+
+    Traces are updated before the weights, so each pairing sees the trace
+    including this step's spikes; a run starts with ``x = y = 0``. The decays
+    ``exp(-dt / tau)`` are computed once (:meth:`trace_decay`); every value
+    is float64.
     """
 
+    #: weight added per pre-before-post pairing at age 0, weight unit, >= 0; float64
     A_plus: float = 0.01
+    #: weight taken per post-before-pre pairing at age 0, weight unit, >= 0; float64
     A_minus: float = 0.01
+    #: time constant of the pre trace ``x``, seconds, > 0; float64
     tau_plus: float = 0.020
+    #: time constant of the post trace ``y``, seconds, > 0; float64
     tau_minus: float = 0.020
+    #: lower bound of every weight, weight unit, >= 0; float64
     w_min: float = 0.0
+    #: upper bound of every weight, weight unit, >= w_min; float64
     w_max: float = 1.0
 
     def __post_init__(self) -> None:

@@ -33,10 +33,15 @@ class Readout:
     ``contact_period`` (its ``dv`` must equal ``leak_from_lambda``).
     """
 
+    #: the accumulator: a population of the network, one neuron per class
     population: str
+    #: the fraction of its voltage the accumulator keeps over one contact period, in [0, 1]; float64
     lam: float = 1.0
+    #: the period over which ``lam`` holds, seconds, > 0; float64
     contact_period: float = 0.060
+    #: ``first_spike`` or ``most_spikes``
     rule: str = "first_spike"
+    #: ``lowest_index`` or ``none`` (a tie gives -1)
     tie: str = "lowest_index"
 
     def __post_init__(self) -> None:
@@ -50,14 +55,26 @@ class Readout:
 
 @dataclass(frozen=True, eq=False)
 class Network:
-    """A spiking network as pure data. ``dt`` in seconds (default 1 ms)."""
+    """A spiking network as pure data. ``dt`` in seconds (default 1 ms).
 
+    Each step ``k`` (docs/semantics.md): inputs emit their step-``k`` spikes, every
+    population takes one :class:`LIF` step, every projection sends its pre spikes
+    (:class:`Projection`), every plastic projection learns (:class:`STDP`).
+    """
+
+    #: the LIF populations, names unique among populations and inputs
     populations: tuple[LIF, ...]
+    #: the spike sources, ``LatencyInput`` or ``SpikeInput``: no state, they only send
     inputs: tuple[Input, ...] = ()
+    #: from a population or input to a population; each one's ``shape`` is filled in from the sizes
     projections: tuple[Projection, ...] = ()
+    #: how a decision is read, or None
     readout: Readout | None = None
+    #: the step, seconds, > 0; float64
     dt: float = 0.001
+    #: a label, written to files
     name: str = "network"
+    #: (key, value) strings, unique keys, carried through files
     metadata: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:

@@ -27,24 +27,49 @@ def _arrays_equal(a, b) -> bool:
 
 @dataclass(frozen=True, eq=False)
 class LIF:
-    """CUBA LIF population, Lava 0.10 floating-point semantics (docs/semantics.md).
+    """CUBA LIF population, Lava 0.10's floating-point LIF (``AbstractPyLifModelFloat``, LIFReset, LIFRefractory).
 
-    ``du``/``dv``: decay of current and voltage per step, in [0, 1].
-    ``bias``: per neuron (a scalar fills the population); a run may replace it.
-    ``refractory``: steps during which ``v`` is held at 0 after a spike.
-    ``reset_interval``/``reset_offset``: when ``reset_interval > 0``, ``u`` and
-    ``v`` are zeroed at the start of every step ``k`` with
-    ``k % reset_interval == reset_offset`` (Lava's LIFReset).
+    One step ``k`` of every neuron, in this order: the contract every backend is
+    graded against (docs/semantics.md quotes this block, tests/model/test_contracts.py
+    holds the two equal)::
+
+        # a run starts from rest: u = v = 0, refractory_end = -1
+        if reset_interval > 0 and k % reset_interval == reset_offset:
+            u = 0; v = 0                                   # Lava LIFReset
+        u = u * (1 - du) + a_in[k]
+        v = v * (1 - dv) + u + bias                        # only where refractory_end < k
+        s = v > vth                                        # strict
+        v[s] = 0                                           # u is not reset
+        refractory_end[s] = k + refractory                 # Lava LIFRefractory
+
+    ``a_in[k]`` is the sum of every projection's weights sent to arrive at
+    step ``k`` (:class:`~rankorder.model.Projection`). ``u``, ``v``, ``vth``,
+    ``bias`` and the weights share one unit, the model's voltage unit: a spike
+    through weight ``w`` adds ``w`` to ``u``. Every value is an IEEE 754
+    binary64 number (``float``, float64 arrays) and each operation above is
+    rounded once, left to right (``1 - du`` and ``1 - dv`` too). A neuron is
+    refractory while ``refractory_end >= k``: ``v`` stays 0 for ``refractory``
+    steps after a spike, ``u`` keeps integrating.
     """
 
+    #: identifier (letters, digits, ``_``, ``-``), unique among populations and inputs
     name: str
+    #: number of neurons, integer >= 1
     size: int
+    #: decay of ``u`` per step, dimensionless, in [0, 1] (0: ``u`` never decays; 1: ``u = a_in[k]``); float64
     du: float
+    #: decay of ``v`` per step, dimensionless, in [0, 1] (0: ``v`` never decays; 1: no memory); float64
     dv: float
+    #: spike threshold (``v > vth``, strict), voltage unit, any finite number; float64
     vth: float
+    #: added to ``v`` every step where not refractory, voltage unit per step, finite; float64, shape (size,)
+    #: (a number fills it); a run may replace it
     bias: np.ndarray = field(default=0.0)  # type: ignore[assignment]
+    #: steps ``v`` is held at 0 after a spike, integer >= 0 (0: none); not with ``reset_interval``
     refractory: int = 0
+    #: steps between scheduled resets of ``u`` and ``v``, integer >= 0 (0: none)
     reset_interval: int = 0
+    #: the step within each ``reset_interval`` at which ``u`` and ``v`` are zeroed, integer in [0, reset_interval)
     reset_offset: int = 0
 
     def __post_init__(self) -> None:
@@ -85,13 +110,21 @@ class LatencyInput:
     """Rank-order input: each contact's feature vector -> one spike packet (the algorithm's SpikeEncoder).
 
     Contact ``t`` starts at ``t * contact_period``; its packet's spikes follow
-    at the encoder's rank times (``tau_base * rank / n_active``).
+    at the encoder's rank times (``tau_base * rank / n_active``). Neuron ``i``
+    of contact ``t`` spikes at step ``round((t * contact_period + tau_base *
+    rank / n_active) / dt)`` when its feature is above ``threshold``.
     """
 
+    #: identifier (letters, digits, ``_``, ``-``), unique among populations and inputs
     name: str
+    #: number of neurons (features per contact), integer >= 1
     size: int
+    #: time from one contact's packet to the next, seconds, > 0; float64
     contact_period: float = 0.060
+    #: the rank code's span: rank r of n active neurons spikes r / n of it after the onset, seconds, in
+    #: (0, contact_period); float64
     tau_base: float = 0.010
+    #: a neuron is active (spikes) where its feature is > threshold (strict), feature unit, >= 0; float64
     threshold: float = 0.1
 
     def __post_init__(self) -> None:
@@ -108,10 +141,16 @@ class LatencyInput:
 
 @dataclass(frozen=True)
 class SpikeInput:
-    """Explicit spike source: ``spike_times[i]`` are neuron ``i``'s times in seconds (a run may replace them)."""
+    """Explicit spike source: ``spike_times[i]`` are neuron ``i``'s times in seconds (a run may replace them).
 
+    A spike at ``t`` falls on step ``round(t / dt)``; two of one neuron in one step are refused.
+    """
+
+    #: identifier (letters, digits, ``_``, ``-``), unique among populations and inputs
     name: str
+    #: number of neurons, integer >= 1
     size: int
+    #: per neuron, its spike times, seconds, finite and >= 0, float64; one row per neuron, or none (silent)
     spike_times: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:

@@ -43,6 +43,13 @@ class Projection:
     - ``explicit`` with ``synapses``: one weight per listed synapse.
 
     ``delay`` is in steps (>= 1): a spike at step k reaches ``post`` at k + delay.
+    One step ``k``, after every population's LIF step (docs/semantics.md quotes this block)::
+
+        a_in[k + delay] += sign * W^T s_pre[k]             # W as it is before this step's learning
+
+    ``W`` is the (pre, post) magnitudes (0 where there is no synapse), ``sign``
+    +1 (``excitatory``) or -1 (``inhibitory``), ``s_pre[k]`` the pre spikes of
+    step ``k`` (0 or 1); the sum over synapses is float64, exact up to rounding.
     ``shape`` is (pre size, post size); a :class:`~rankorder.model.Network`
     fills it in where the weights do not say it (a number, listed synapses).
 
