@@ -62,8 +62,7 @@ def to_graph(net: Network):
             m = dict(kind="spikes", name=i.name, spike_times=[list(r) for r in i.spike_times])
         nodes[ins[i.name]] = nir.Input(input_type={"input": np.array([i.size])}, metadata=schema.dumps(**m))
     for p in net.populations:
-        fields = encoding.scale_taus(encoding.encode_lif(p.du, p.dv, p.vth, p.bias), net.dt)
-        nodes[p.name] = nir.CubaLIF(**fields, metadata=schema.dumps(
+        nodes[p.name] = nir.CubaLIF(**encoding.encode_lif(p, net.dt), metadata=schema.dumps(
             du=p.du, dv=p.dv, bias=p.bias.tolist(), refractory=p.refractory, reset_interval=p.reset_interval,
             reset_offset=p.reset_offset))
     for pr in net.projections:
@@ -132,7 +131,7 @@ def export(network: Network, out: str | Path, source=None, profile: str = "defau
         "graph": GRAPH_FILE, "nir_version": getattr(nir, "__version__", "unknown"), "network": network.name,
         "source": str(source) if source is not None else None, "nodes": kinds, "edges": len(graph.edges),
         "inputs": ins, "outputs": outs, "weights": "frozen (the network's current weights)",
-        "encoding": {k: v[1] for k, v in encoding.TABLE.items()}, "dt": network.dt,
+        "encoding": {row.model: row.how for row in encoding.TABLE}, "dt": network.dt,
         "not_seen_by_a_foreign_consumer": hidden, "profile": profile,
         **({} if profile == "default" else profiles.describe(network, profile)),
     })
