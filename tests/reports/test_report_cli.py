@@ -13,6 +13,7 @@ from pathlib import Path
 
 import rankorder as rankorder_pkg
 from rankorder.model import load
+from tests.reports.test_report_html import CHROMIUM, in_chromium, markdown_counts
 
 
 SRC = str(Path(rankorder_pkg.__file__).resolve().parents[1])  # the code under test, not an installed copy
@@ -122,7 +123,7 @@ def test_report_counts_equal_counts_from_the_nix_spikes(runs_dir):
     assert as_int(totals["synaptic events"]["test run (total)"]) == total_events
     assert as_int(totals["spikes"]["test run (total)"]) == sum(len(s) for s in spikes.values())
     # the html is self-contained: every figure embedded, nothing fetched
-    assert page.count("src='data:image/png;base64,") == report.count("![")
+    assert len(re.findall(r"src=[\"']data:image/png;base64,", page)) == report.count("![")
     assert not re.search(r"src=['\"](?!data:)", page) and "<link" not in page
 
     # the energy table: every profile with its source, the unpublished ones said so; dense vs temporal
@@ -141,6 +142,18 @@ def test_report_counts_equal_counts_from_the_nix_spikes(runs_dir):
     m = json.loads((d / "metrics.json").read_text())
     acs = float(ops["accumulates (AC)"]["spiking network"].replace(" ", ""))
     assert acs == pytest.approx(m["counts"]["totals"]["effective_acs"]["per_inference"], abs=0.05)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no headless Chromium (make test installs chromium-headless-shell)")
+def test_the_run_report_renders_in_headless_chromium(runs_dir, tmp_path):
+    """Every table, cell, heading and code span of REPORT.md is in the DOM Chromium builds; every figure decodes."""
+    d = runs_dir / "a" / "traversal"
+    if not (d / "report.html").exists():
+        assert rankorder("report", str(d)).returncode == 0
+    want = markdown_counts((d / "REPORT.md").read_text())
+    seen = in_chromium(d / "report.html", tmp_path)
+    assert want["tables"] >= 5 and want["images"] >= 3 and len(want["headings"]) >= 5
+    assert seen == dict(want, decoded=want["images"], scripts=0)
 
 
 def test_compare_two_runs(runs_dir, tmp_path):

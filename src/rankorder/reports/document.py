@@ -2,20 +2,22 @@
 
 Blocks are tuples: ``("h", level, text)``, ``("p", text)``, ``("table", header, rows)``,
 ``("img", relative path, alt)``, ``("md", markdown)``. :func:`write` writes
-``REPORT.md`` and ``report.html`` (figures embedded as base64 PNG). The
-Markdown-to-HTML step knows only what rankorder writes: pipe tables and paragraphs.
-Number formatting (:func:`num`, :func:`pj`, :func:`pct`) lives here too.
+``REPORT.md`` and ``report.html``: the HTML is that Markdown rendered by
+markdown-it-py (CommonMark with GitHub's pipe tables, raw HTML escaped), its
+figures embedded as base64 PNG. Number formatting (:func:`num`, :func:`pj`,
+:func:`pct`) lives here too.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import re
 from pathlib import Path
 from typing import Any
+from urllib.parse import unquote
 
 import numpy as np
+from markdown_it import MarkdownIt
 
 from rankorder import io
 
@@ -95,63 +97,31 @@ def _cell(x: Any) -> str:
     return str(x).replace("|", "\\|").replace("\n", " ")
 
 
-def _inline(text: str) -> str:
-    t = html.escape(text)
-    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
-    return re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", t)
-
-
-def _html_table(header, rows) -> str:
-    h = "".join(f"<th>{_inline(str(x))}</th>" for x in header)
-    body = "".join("<tr>" + "".join(f"<td>{_inline(str(c))}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
-
-
-def _md_to_html(text: str) -> str:
-    """The Markdown our experiments write: pipe tables and paragraphs."""
-    out, table = [], []
-
-    def flush():
-        if table:
-            cells = [[c.strip() for c in line.strip().strip("|").split("|")] for line in table]
-            rows = [r for r in cells[1:] if not all(set(c) <= set("-: ") for c in r)]
-            out.append(_html_table(cells[0], rows))
-            table.clear()
-
-    for line in text.splitlines():
-        if line.strip().startswith("|"):
-            table.append(line)
-            continue
-        flush()
-        if line.strip():
-            out.append(f"<p>{_inline(line.strip())}</p>")
-    flush()
-    return "\n".join(out)
-
-
 STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
          "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}"
          "td,th{border:1px solid #ccc;padding:3px 6px;text-align:left;vertical-align:top}"
          "th{background:#f3f3f3}img{max-width:100%}code{background:#f5f5f5;padding:0 2px}")
 
 
+def _markdown_renderer(base: Path) -> MarkdownIt:
+    """CommonMark with pipe tables and without raw HTML; each image's file (relative to ``base``) embedded."""
+    renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
+
+    def embedded_image(self, tokens, idx, options, env):
+        token = tokens[idx]
+        data = base64.b64encode((base / unquote(token.attrGet("src"))).read_bytes()).decode("ascii")
+        token.attrSet("src", f"data:image/png;base64,{data}")
+        return self.image(tokens, idx, options, env)
+
+    renderer.add_render_rule("image", embedded_image)
+    return renderer
+
+
 def to_html(blocks: list, base: Path, title: str) -> str:
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-             f"<style>{STYLE}</style></head><body>"]
-    for b in blocks:
-        if b[0] == "h":
-            parts.append(f"<h{b[1]}>{_inline(b[2])}</h{b[1]}>")
-        elif b[0] == "p":
-            parts.append(f"<p>{_inline(b[1])}</p>")
-        elif b[0] == "md":
-            parts.append(_md_to_html(b[1]))
-        elif b[0] == "img":
-            data = base64.b64encode((base / b[1]).read_bytes()).decode("ascii")
-            parts.append(f"<p><img alt='{html.escape(b[2])}' src='data:image/png;base64,{data}'></p>")
-        elif b[0] == "table":
-            parts.append(_html_table(b[1], b[2]))
-    parts.append("</body></html>\n")
-    return "\n".join(parts)
+    """The report's Markdown (:func:`to_markdown`) as one self-contained HTML page."""
+    body = _markdown_renderer(base).render(to_markdown(blocks))
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{STYLE}</style></head><body>\n{body}</body></html>\n")
 
 
 def write(out: Path, blocks: list, title: str) -> tuple[Path, Path]:
