@@ -73,8 +73,10 @@ def markdown_counts(text: str) -> dict:
 
 
 def in_chromium(page: Path, tmp: Path) -> dict:
-    """Load ``page`` in headless Chromium with the probe; what the probe saw."""
-    probe = tmp / "probe.html"
+    """Load ``page`` in headless Chromium with the probe, from a directory of its own (so that only what the page
+    embeds can load); what the probe saw."""
+    (tmp / "chromium").mkdir(exist_ok=True)
+    probe = tmp / "chromium" / "probe.html"
     text = page.read_text(encoding="utf-8")
     assert text.count("</body>") == 1
     probe.write_text(text.replace("</body>", PROBE + "</body>"), encoding="utf-8")
