@@ -25,7 +25,7 @@ define py311_venv
 	@touch $(1)/.installed
 endef
 
-.PHONY: demo test test-all install clean benchmarks monty
+.PHONY: demo test test-all install clean benchmarks monty browser
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -42,14 +42,19 @@ $(MSTAMP): constraints-monty.txt
 
 monty: $(MSTAMP)
 
+# headless Chromium for tests/reports/test_report_html.py: Debian's chromium-headless-shell
+browser:
+	@command -v chromium-headless-shell >/dev/null || command -v chromium >/dev/null || { \
+	  apt-get update -q && apt-get install -y -q --no-install-recommends chromium-headless-shell; }
+
 demo: $(STAMP)
 	$(BIN)/rankorder reproduce --out results
 
-test: $(STAMP) $(MSTAMP) $(NSTAMP)
+test: $(STAMP) $(MSTAMP) $(NSTAMP) browser
 	$(BIN)/python -m pytest -q -n 2
 	$(MVENV)/bin/python -m pytest -q -p no:cacheprovider tests/monty
 
-test-all: $(STAMP) $(MSTAMP) $(NSTAMP)
+test-all: $(STAMP) $(MSTAMP) $(NSTAMP) browser
 	$(BIN)/python -m pytest -q -n 2 -m ''
 	$(MVENV)/bin/python -m pytest -q -p no:cacheprovider -m '' tests/monty
 
