@@ -14,10 +14,12 @@ from pathlib import Path
 import pytest
 
 from rankorder.model import LIF, STDP, LatencyInput, Network, Projection, Readout, SpikeInput
+from rankorder.model.projections import _Fields
 
 SEMANTICS = Path(__file__).resolve().parents[2] / "docs" / "semantics.md"
 STEPS = (LIF, Projection, STDP)  # the classes whose docstring gives one step's update
-FIELDS = (LIF, LatencyInput, SpikeInput, STDP, Readout, Network)  # the dataclasses whose fields carry notes
+FIELDS = (LIF, LatencyInput, SpikeInput, Projection, STDP, Readout, Network)  # the classes whose fields carry notes
+DECLARED_IN = {Projection: _Fields}  # Projection's fields, as dataclasses sees them, are declared there
 
 
 def literal_blocks(doc: str) -> list[str]:
@@ -47,7 +49,7 @@ def fenced_blocks(markdown: str) -> list[str]:
 def field_notes(cls) -> dict[str, str]:
     """Each field's ``#:`` note, as written above its declaration."""
     notes, pending = {}, []
-    for line in inspect.getsource(cls).splitlines():
+    for line in inspect.getsource(DECLARED_IN.get(cls, cls)).splitlines():
         s = line.strip()
         if s.startswith("#:"):
             pending.append(s[2:].strip())

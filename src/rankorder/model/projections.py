@@ -256,14 +256,24 @@ class _Fields:
     """Projection's fields as ``dataclasses`` sees them (``replace``, ``fields``): the stored synapses, never
     the dense views."""
 
+    #: identifier (letters, digits, ``_``, ``-``), unique among projections
     name: str
+    #: the population or input it sends from
     pre: str
+    #: the population it sends to (inputs only send)
     post: str
+    #: ``one_to_one``, ``all_to_all`` or ``explicit`` (which synapses exist, docs/semantics.md "Connectors")
     connector: str
+    #: steps from a pre spike to its arrival at ``post``, integer >= 1
     delay: int
+    #: ``excitatory`` (+1) or ``inhibitory`` (-1), for all its synapses
     sign: str
+    #: an ``STDP`` rule (excitatory projections only), or None
     plasticity: STDP | None
+    #: (pre size, post size), integers >= 1, filled in by the Network
     shape: tuple[int, int] | None
+    #: the synapses as stored: weight magnitudes (weight unit, finite, >= 0, float64; one per synapse, or one
+    #: for all) and, for ``explicit``, the (pre, post) int64 index lists sorted by pre then post
     _stored: tuple
 
 
