@@ -43,6 +43,13 @@ class Projection:
     - ``explicit`` with ``synapses``: one weight per listed synapse.
 
     ``delay`` is in steps (>= 1): a spike at step k reaches ``post`` at k + delay.
+    One step ``k``, after every population's LIF step (docs/semantics.md quotes this block)::
+
+        a_in[k + delay] += sign * W^T s_pre[k]             # W as it is before this step's learning
+
+    ``W`` is the (pre, post) magnitudes (0 where there is no synapse), ``sign``
+    +1 (``excitatory``) or -1 (``inhibitory``), ``s_pre[k]`` the pre spikes of
+    step ``k`` (0 or 1); the sum over synapses is float64, exact up to rounding.
     ``shape`` is (pre size, post size); a :class:`~rankorder.model.Network`
     fills it in where the weights do not say it (a number, listed synapses).
 
@@ -249,14 +256,24 @@ class _Fields:
     """Projection's fields as ``dataclasses`` sees them (``replace``, ``fields``): the stored synapses, never
     the dense views."""
 
+    #: identifier (letters, digits, ``_``, ``-``), unique among projections
     name: str
+    #: the population or input it sends from
     pre: str
+    #: the population it sends to (inputs only send)
     post: str
+    #: ``one_to_one``, ``all_to_all`` or ``explicit`` (which synapses exist, docs/semantics.md "Connectors")
     connector: str
+    #: steps from a pre spike to its arrival at ``post``, integer >= 1
     delay: int
+    #: ``excitatory`` (+1) or ``inhibitory`` (-1), for all its synapses
     sign: str
+    #: an ``STDP`` rule (excitatory projections only), or None
     plasticity: STDP | None
+    #: (pre size, post size), integers >= 1, filled in by the Network
     shape: tuple[int, int] | None
+    #: the synapses as stored: weight magnitudes (weight unit, finite, >= 0, float64; one per synapse, or one
+    #: for all) and, for ``explicit``, the (pre, post) int64 index lists sorted by pre then post
     _stored: tuple
 
 
