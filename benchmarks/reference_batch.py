@@ -34,14 +34,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 from rankorder import backends, io  # noqa: E402
-from rankorder.backends.numpy import split  # noqa: E402
+from rankorder.backends.numpy import parallel_trials  # noqa: E402
 from rankorder.experiments.common import add_noise  # noqa: E402
 from rankorder.experiments.network import train_and_test  # noqa: E402
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS  # noqa: E402
 from rankorder.traversal import test_stimulus, traversal_network  # noqa: E402
 
 OUT = common.RESULTS / "reference_batch.json"
-C_BLOCKS = split.c_blocks
+C_BLOCKS = parallel_trials.c_blocks
 
 
 def traversals_400(trials_per_object: int = 200, train: int = 50):
@@ -65,7 +65,7 @@ def scale_77x64(n_features: int = 64, n_classes: int = 77, train: int = 2, test:
 WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 
 
-#: what is timed: (threads, blocks or None for the C loop's own split.c_blocks); "one_block" is a one-thread run
+#: what is timed: (threads, blocks or None for the C loop's own parallel_trials.c_blocks); "one_block" is a one-thread run
 #: as before runs were split
 VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
 
@@ -85,12 +85,12 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
     for v in order:
         threads, n_blocks = VARIANTS[v]
         compiled.threads = threads
-        split.c_blocks = (lambda t: n_blocks) if n_blocks else C_BLOCKS
+        parallel_trials.c_blocks = (lambda t: n_blocks) if n_blocks else C_BLOCKS
         w0, c0, u0 = time.perf_counter(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
         try:
             r = compiled.run(steps, stim)
         finally:
-            split.c_blocks = C_BLOCKS
+            parallel_trials.c_blocks = C_BLOCKS
         u1 = resource.getrusage(resource.RUSAGE_SELF)
         # user and system CPU apart: the system's share is the kernel's work on first-touched memory
         runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,

@@ -117,7 +117,7 @@ def predictions(net, n_features: int, n_classes: int, train: int, test_trials: i
     and the batched test's state per neuron and trial (u, v, bias when per
     trial, one ring slot per delay, spike flag).
     """
-    from rankorder.backends.numpy.simulator import SPARSE_DENSITY
+    from rankorder.backends.numpy.delivery import SPARSE_DENSITY
 
     L = 32
     size = {p.name: p.shape[0] * p.shape[1] for p in net.projections}  # pre x post, without a dense view

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rankorder.backends.numpy import BACKEND, c_loop, kernel
-from rankorder.backends.numpy.simulator import SPARSE_DENSITY
+from rankorder.backends.numpy.delivery import SPARSE_DENSITY
 from rankorder.experiments.common import add_noise
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
 from rankorder.traversal import traversal_network

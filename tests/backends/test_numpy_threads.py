@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rankorder.backends.numpy import BACKEND, CompiledNumpy, c_loop, kernel, split
+from rankorder.backends.numpy import BACKEND, CompiledNumpy, c_loop, kernel, parallel_trials
 from rankorder.backends.numpy.declared import DECLARATION, cores
 from rankorder.conformance import scenarios
 from rankorder.errors import RankorderError
@@ -27,8 +27,8 @@ def engines():
 
 @pytest.fixture(autouse=True)
 def numpy_loop_forks_small_batches_too(monkeypatch):
-    """The NumPy loop forks only for large batches (split.FORK_WORK); these small ones must take that path too."""
-    monkeypatch.setattr(split, "FORK_WORK", 0)
+    """The NumPy loop forks only for large batches (parallel_trials.FORK_WORK); these small ones must take that path too."""
+    monkeypatch.setattr(parallel_trials, "FORK_WORK", 0)
 
 
 def assert_threads_agree(net, runs, weights=None):
@@ -103,7 +103,7 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
     batch = {"pre": np.zeros((7, steps, 3), dtype=bool), "teach": np.zeros((7, steps, 2), dtype=bool)}
     for engine, threads, blocks, fork_work in [("c", 3, [1] * 5 + [2], 0), ("c", 1, [1, 2, 2, 2], 0), ("numpy", 1, [7], 0),
                                                ("numpy", 3, [2, 2, 3], 0), ("numpy", 3, [7], 7 * steps * 2 + 1)]:
-        monkeypatch.setattr(split, "FORK_WORK", fork_work)  # the last: one neuron-step short of forking
+        monkeypatch.setattr(parallel_trials, "FORK_WORK", fork_work)  # the last: one neuron-step short of forking
         if engine not in engines():
             continue
         compiled = BACKEND.compile(net, engine=engine, threads=threads)
@@ -121,7 +121,7 @@ def test_a_batch_runs_in_blocks_and_a_learning_run_in_one(monkeypatch):
 def test_blocks_cover_every_trial_once_in_order():
     for trials in (2, 3, 7, 400):
         for n in (1, 2, 3, 4, 6, 32):
-            spans = split.blocks(trials, n)
+            spans = parallel_trials.blocks(trials, n)
             assert spans[0][0] == 0 and spans[-1][1] == trials
             assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
             assert all(hi > lo for lo, hi in spans)
@@ -130,8 +130,8 @@ def test_blocks_cover_every_trial_once_in_order():
 
 
 def test_one_and_two_threads_run_the_same_blocks_and_more_threads_two_each():
-    assert split.c_blocks(1) == split.c_blocks(2) == split.MIN_BLOCKS == 4
-    assert [split.c_blocks(t) for t in (3, 8)] == [6, 16]
+    assert parallel_trials.c_blocks(1) == parallel_trials.c_blocks(2) == parallel_trials.MIN_BLOCKS == 4
+    assert [parallel_trials.c_blocks(t) for t in (3, 8)] == [6, 16]
 
 
 def test_threads_setting_is_declared_with_the_cores_as_default_and_checked():

@@ -1,5 +1,5 @@
 /* The reference's step loop in C: the same double operations, in the same order, as
- * simulator.py's NumPy loop (docs/semantics.md). Built with -ffp-contract=off (no fused
+ * numpy_loop.py's NumPy loop (docs/semantics.md). Built with -ffp-contract=off (no fused
  * multiply-add) and without -ffast-math, so every product and sum is rounded as in NumPy.
  *
  * Called once per run (or once per step when weights are recorded); returns the first

@@ -3,7 +3,7 @@
 What the kernel reads of the network and that no run changes (sizes, constants, connectivity, CSR rows,
 masks) is built once per compiled network (:class:`Static`). Per run only the state is set: one flat
 buffer per kind (u, v, refractory ends, input rings, spikes), with each population's pointer an offset into
-it, so that a run costs little besides the loop itself, also when a batch runs in many blocks (split.py).
+it, so that a run costs little besides the loop itself, also when a batch runs in many blocks (parallel_trials.py).
 The state buffers and the spike records are taken from the compiled network's workspace (workspace.py)
 and given back; the spike arrays returned are lent from it, and come back when the caller drops them.
 """
@@ -185,7 +185,7 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
 def spikes(compiled, blocks, each=None) -> dict[str, np.ndarray]:
     """``{population or input: (n, 3) spikes}`` of a run from its blocks' records, ``blocks`` being
     ``[(first trial, Recorded)]`` in trial order: each source's rows sorted by (trial, step, neuron), written
-    once, straight from the records, a block at a time by ``each(fn, items)`` (split.py's threads; ctypes
+    once, straight from the records, a block at a time by ``each(fn, items)`` (parallel_trials.py's threads; ctypes
     releases the GIL), or in turn."""
     net = compiled.network
     names = [p.name for p in net.populations] + [i.name for i in net.inputs]

@@ -4,7 +4,7 @@ Memory a process touches for the first time costs a page fault per page,
 and on the machines measured here (docs/performance.md) that costs more
 than the loop's own work on it, and does not divide between threads. So a
 run takes its buffers from here and gives them back when done: the blocks
-of a batch (split.py) reuse each other's state buffers, and the next run
+of a batch (parallel_trials.py) reuse each other's state buffers, and the next run
 reuses this one's records. The spike arrays a run returns are lent
 (``lend``): their memory comes back here when the caller has dropped the
 array and every view of it, for a later run to reuse; an array the caller
