@@ -17,7 +17,7 @@ KERNEL = """
 import sys
 from rankorder.backends.numpy import kernel
 lib = kernel.load()
-print(kernel.error() or lib._name)
+print(kernel.error() or lib.path)
 """
 
 

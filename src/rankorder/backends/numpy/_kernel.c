@@ -23,24 +23,34 @@ static inline double clip(double w, double lo, double hi) {
     return w > hi ? hi : w; /* np.minimum(w, hi) */
 }
 
-i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
-           /* populations */
-           i64 n_pops, const i64 *size, const i64 *depth, const i64 *refractory, const i64 *reset_interval,
-           const i64 *reset_offset, const double *keep_u, const double *keep_v, const double *vth,
-           double **bias, const u8 *bias_shared, double **u, double **v, i64 **ref_end, double **ring,
-           u8 **pending, u8 *stable, u8 *rest,
-           /* sources: inputs first (raster per input), then populations; current spikes per source */
-           i64 n_inputs, const i64 *in_size, u8 **raster, u8 **spk, u8 *fired,
-           /* projections */
-           i64 n_proj, const i64 *pre, const i64 *post, const i64 *delay, const i64 *kind, double **W,
-           i64 **indptr, i64 **indices, double **data, double *tmp,
-           /* plasticity: per projection (ignored unless learn[p]) */
-           const u8 *learn, const double *A_plus, const double *A_minus, const double *dx, const double *dy,
-           const double *w_min, const double *w_max, const u8 *full, u8 **mask, double **x, double **y,
-           u8 *x_live, u8 *y_live, u8 *clean,
-           /* spikes out: (source, trial, step, neuron) in step order, sources numbered populations first,
-            * then inputs; counts per (source, trial) */
-           i32 *out, i64 *n_out, i64 cap, i64 *counts)
+/* Each entry point's prototype is written once, here: the definition below uses it, and the library exports
+ * it as a string (<name>_signature), which kernel_signature.py checks against its ctypes declaration at load. */
+#define TEXT(...) #__VA_ARGS__
+#define AS_TEXT(...) TEXT(__VA_ARGS__)
+
+#define RO_RUN_PROTOTYPE \
+    i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps, \
+               /* populations */ \
+               i64 n_pops, const i64 *size, const i64 *depth, const i64 *refractory, const i64 *reset_interval, \
+               const i64 *reset_offset, const double *keep_u, const double *keep_v, const double *vth, \
+               double **bias, const u8 *bias_shared, double **u, double **v, i64 **ref_end, double **ring, \
+               u8 **pending, u8 *stable, u8 *rest, \
+               /* sources: inputs first (raster per input), then populations; current spikes per source */ \
+               i64 n_inputs, const i64 *in_size, u8 **raster, u8 **spk, u8 *fired, \
+               /* projections */ \
+               i64 n_proj, const i64 *pre, const i64 *post, const i64 *delay, const i64 *kind, double **W, \
+               i64 **indptr, i64 **indices, double **data, double *tmp, \
+               /* plasticity: per projection (ignored unless learn[p]) */ \
+               const u8 *learn, const double *A_plus, const double *A_minus, const double *dx, const double *dy, \
+               const double *w_min, const double *w_max, const u8 *full, u8 **mask, double **x, double **y, \
+               u8 *x_live, u8 *y_live, u8 *clean, \
+               /* spikes out: (source, trial, step, neuron) in step order, sources numbered populations first, \
+                * then inputs; counts per (source, trial) */ \
+               i32 *out, i64 *n_out, i64 cap, i64 *counts)
+
+const char ro_run_signature[] = AS_TEXT(RO_RUN_PROTOTYPE);
+
+RO_RUN_PROTOTYPE
 {
     i64 total_neurons = 0, max_size = 1;
     for (i64 p = 0; p < n_pops; p++) {
@@ -256,7 +266,11 @@ i64 ro_run(i64 k_start, i64 k_end, i64 trials, i64 steps,
  * cursor[src * trials + b] of dst[src] takes the next spike of trial b, numbered lo + b among the run's trials.
  * Records of one (source, trial) are in step order, and in neuron order within a step, so the rows are
  * sorted by (trial, step, neuron) when each trial's cursor starts after the rows of the trials before it. */
-void ro_scatter(const i32 *rec, i64 n, i64 trials, i64 lo, i64 **dst, i64 *cursor)
+#define RO_SCATTER_PROTOTYPE void ro_scatter(const i32 *rec, i64 n, i64 trials, i64 lo, i64 **dst, i64 *cursor)
+
+const char ro_scatter_signature[] = AS_TEXT(RO_SCATTER_PROTOTYPE);
+
+RO_SCATTER_PROTOTYPE
 {
     for (i64 r = 0; r < n;) {
         /* a run of records of one (source, trial) in one step: consecutive rows of its array */

@@ -10,16 +10,12 @@ and given back; the spike arrays returned are lent from it, and come back when t
 
 from __future__ import annotations
 
-import ctypes
 import math
 
 import numpy as np
 
 from rankorder.backends.numpy import kernel
 from rankorder.errors import RankorderError
-
-I64, P = ctypes.c_int64, ctypes.c_void_p
-
 
 def _offsets(sizes) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(sizes, dtype=np.int64)])
@@ -58,7 +54,9 @@ class Static:
         for f in ("indptr", "indices", "data"):
             arrays[f] = kernel.ptrs([getattr(p, f) if p.sparse else None for p in projs] or [None])
         arrays["mask"] = kernel.ptrs([p.mask_u8 for p in projs] or [None])
-        self.ptr = {k: P(kernel.addr(a)) for k, a in arrays.items()}
+        #: the kernel's arguments that no run changes, by name (kernel_signature.DECLARED)
+        self.args = {k: kernel.addr(a) for k, a in arrays.items()} | {
+            "n_pops": self.n_pops, "n_inputs": self.n_in, "n_proj": self.n_proj}
         self.max_post = max([p.spec.shape[1] for p in projs], default=1)
         refractory = [p.size if p.refractory else 0 for p in pops]
         # per trial, each population's place in the flat state buffers (inputs first among the spike sources)
@@ -82,6 +80,8 @@ class Static:
 
 #: the kernel records a spike as four 32-bit integers (source, trial, step, neuron)
 I32_MAX = 2**31 - 1
+#: a cache line: what the kernel writes as it runs sits on lines of its own (zeros_on_own_cache_lines)
+CACHE_LINE = 64
 
 
 class Recorded:
@@ -93,93 +93,150 @@ class Recorded:
         self.chunks, self.counts = chunks, counts
 
 
-def _own(specs: dict) -> dict[str, np.ndarray]:
+def zeros_on_own_cache_lines(specs: dict) -> dict[str, np.ndarray]:
     """Zeros of ``{name: (shape, dtype)}``, each on cache lines of its own, carved from one buffer: what the
     kernel writes as it runs, so that blocks running at the same time on other cores never write to one cache
     line (which makes each core wait for the other's)."""
-    line = 64
     sizes = {k: math.prod(shape) * np.dtype(dt).itemsize for k, (shape, dt) in specs.items()}
-    buf = np.zeros(sum(-(-n // line) * line for n in sizes.values()) + 2 * line, dtype=np.uint8)
-    at, out = -kernel.addr(buf) % line, {}
+    buf = np.zeros(sum(-(-n // CACHE_LINE) * CACHE_LINE for n in sizes.values()) + 2 * CACHE_LINE, dtype=np.uint8)
+    at, out = -kernel.addr(buf) % CACHE_LINE, {}
     for k, (shape, dt) in specs.items():
         out[k] = buf[at:at + sizes[k]].view(dt).reshape(shape)
-        at += -(-sizes[k] // line) * line
+        at += -(-sizes[k] // CACHE_LINE) * CACHE_LINE
     return out
 
 
+class BlockState:
+    """A block's state buffers, taken from the workspace (the kernel's first call sets them: 0, refractory ends
+    -1), and what the kernel writes besides (flags, counts, the row sum) on cache lines of their own."""
+
+    def __init__(self, static: Static, work, projs, learn, trials: int):
+        self.work = work
+        self.u = work.take(max(1, trials * int(static.state_off[-1])), np.float64)
+        self.v = work.take(self.u.shape, np.float64)
+        self.ref_end = work.take(max(1, trials * int(static.ref_off[-1])), np.int64)
+        self.ring = work.take(max(1, trials * int(static.ring_off[-1])), np.float64)
+        self.spk = work.take(max(1, trials * static.neurons), np.uint8)
+        n_pops, n_proj, u8 = (max(1, static.n_pops),), (max(1, static.n_proj),), np.uint8
+        self.written = zeros_on_own_cache_lines({
+            "stable": (n_pops, u8), "rest": (n_pops, u8), "fired": ((max(1, static.n_in + static.n_pops),), u8),
+            "x_live": (n_proj, u8), "y_live": (n_proj, u8), "clean": (n_proj, u8),
+            "tmp": ((static.max_post,), np.float64), "n_out": ((1,), np.int64),
+            "counts": ((static.n_pops + static.n_in, trials), np.int64),
+            "pending": ((max(1, int(static.pending_off[-1])),), u8)})
+        self.written["clean"][:len(projs)] = [p.clean for p in projs]
+        self.learning = [p.plasticity is not None and learn[p.spec.name] for p in projs]
+        # STDP traces of the projections that learn (the kernel zeroes nothing of them: they start at zero here)
+        self.x = [np.zeros(p.spec.shape[0]) if on else None for p, on in zip(projs, self.learning)]
+        self.y = [np.zeros(p.spec.shape[1]) if on else None for p, on in zip(projs, self.learning)]
+
+    def pointer_tables(self, static: Static, trials: int) -> dict[str, np.ndarray]:
+        """Each population's (or source's) place in the flat state buffers, as the kernel's ``T **`` tables."""
+        def table(buf, offsets):
+            return (kernel.addr(buf) + buf.itemsize * trials * offsets[:-1]).astype(np.uintp)
+
+        return {"u": table(self.u, static.state_off), "v": table(self.v, static.state_off),
+                "ref_end": table(self.ref_end, static.ref_off), "ring": table(self.ring, static.ring_off),
+                "spk": table(self.spk, static.spk_off),
+                "pending": (kernel.addr(self.written["pending"]) + static.pending_off[:-1]).astype(np.uintp),
+                "x": kernel.ptrs(self.x or [None]), "y": kernel.ptrs(self.y or [None])}
+
+    def give_back(self) -> None:
+        self.work.give(self.u, self.v, self.ref_end, self.ring, self.spk)
+
+
+class RunInputs:
+    """A run's inputs as the kernel reads them: each input's raster, and each population's bias, passed once
+    when every trial shares it (run_biases broadcasts it: stride 0 over trials); the arrays that the pointer
+    tables point into are kept alive here."""
+
+    def __init__(self, pops, inputs, rasters, biases):
+        self.bias_shared = kernel.u8([biases[p.name].strides[0] == 0 for p in pops] or [0])
+        self.biases = [kernel.f64(biases[p.name][0] if sh else biases[p.name]) for p, sh in zip(pops, self.bias_shared)]
+        self.rasters = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
+
+    def pointer_tables(self) -> dict[str, np.ndarray]:
+        return {"bias_shared": self.bias_shared, "bias": kernel.ptrs(self.biases or [None]),
+                "raster": kernel.ptrs(self.rasters or [None])}
+
+
+class RecordChunks:
+    """The kernel's spike records: chunks from the workspace, a new one twice the size of the last when a step
+    might not fit in what is left of it, so that nothing is copied to grow."""
+
+    def __init__(self, work, first: int):
+        self.work = work
+        self.chunks = [[work.take((first, 4), np.int32), 0]]  # [chunk, records written]
+
+    @property
+    def last(self) -> np.ndarray:
+        """The chunk the kernel writes to."""
+        return self.chunks[-1][0]
+
+    @property
+    def count(self) -> int:
+        """The records written in the last chunk."""
+        return self.chunks[-1][1]
+
+    def written(self, n: int) -> None:
+        self.chunks[-1][1] = n
+
+    def grow(self) -> None:
+        self.chunks.append([self.work.take((2 * len(self.last), 4), np.int32), 0])
+
+    def filled(self) -> list[tuple[np.ndarray, int]]:
+        """The chunks that hold records, with how many; the others go back to the workspace."""
+        self.work.give(*(c for c, n in self.chunks if not n))
+        return [(c, n) for c, n in self.chunks if n]
+
+
+def weight_history(projs, steps: int, record_weights: bool) -> dict[str, np.ndarray] | None:
+    """Room for every plastic projection's weights after each step, when they are recorded."""
+    if not record_weights:
+        return None
+    return {p.spec.name: np.empty((steps,) + p.spec.shape) for p in projs if p.plasticity is not None}
+
+
+def keep_weights(history, projs, step: int) -> None:
+    for p in projs:
+        if p.plasticity is not None:
+            history[p.spec.name][step] = p.w
+
+
 def record(compiled, steps, rasters, trials, learn, biases, record_weights):
-    """Run the kernel: (:class:`Recorded`, weight history)."""
-    st = compiled._c_static
-    if st is None:
-        st = compiled._c_static = Static(compiled.network, compiled._projs)
-    lib, projs, pops, inputs = kernel.load(), compiled._projs, compiled.network.populations, compiled.network.inputs
-    if max(steps, trials, st.largest) > I32_MAX:
+    """Run the kernel on one block of trials: (:class:`Recorded`, weight history)."""
+    static = compiled._c_static
+    if static is None:
+        static = compiled._c_static = Static(compiled.network, compiled._projs)
+    lib, projs, net, work = kernel.load(), compiled._projs, compiled.network, compiled._c_work
+    if max(steps, trials, static.largest) > I32_MAX:
         raise RankorderError(f"backend 'numpy': a run of {trials} trials x {steps} steps is beyond the compiled "
                              "loop's 32-bit spike records; compile with engine='numpy'")
-    a, work = st.ptr, compiled._c_work
-    # set by the kernel's first call (0; refractory ends -1), outside the GIL
-    u = work.take(max(1, trials * int(st.state_off[-1])), np.float64)
-    v = work.take(u.shape, np.float64)
-    ref_end = work.take(max(1, trials * int(st.ref_off[-1])), np.int64)
-    ring = work.take(max(1, trials * int(st.ring_off[-1])), np.float64)
-    spk = work.take(max(1, trials * st.neurons), np.uint8)
-    pu, pv, pre_end, pring, pspk = [(kernel.addr(buf) + buf.itemsize * trials * off[:-1]).astype(np.uintp)
-                                    for buf, off in ((u, st.state_off), (v, st.state_off), (ref_end, st.ref_off),
-                                                     (ring, st.ring_off), (spk, st.spk_off))]
-    on = [p.plasticity is not None and learn[p.spec.name] for p in projs]
-    n_pops, n_proj, u8 = (max(1, st.n_pops),), (max(1, st.n_proj),), np.uint8
-    small = _own({"stable": (n_pops, u8), "rest": (n_pops, u8), "fired": ((max(1, st.n_in + st.n_pops),), u8),
-                  "x_live": (n_proj, u8), "y_live": (n_proj, u8), "clean": (n_proj, u8),
-                  "tmp": ((st.max_post,), np.float64), "n_out": ((1,), np.int64),
-                  "counts": ((st.n_pops + st.n_in, trials), np.int64), "pending": ((max(1, int(st.pending_off[-1])),), u8)})
-    small["clean"][:len(projs)] = [p.clean for p in projs]
-    small["learn"] = kernel.u8(on or [0])
-    counts, pending = small["counts"], small.pop("pending")
-    ppend = (kernel.addr(pending) + st.pending_off[:-1]).astype(np.uintp)
-    # a bias shared by every trial is passed once (run_biases broadcasts it: stride 0 over trials)
-    shared = kernel.u8([biases[p.name].strides[0] == 0 for p in pops] or [0])
-    bias = [kernel.f64(biases[p.name][0] if sh else biases[p.name]) for p, sh in zip(pops, shared)]
-    raster = [np.ascontiguousarray(rasters[i.name]).view(np.uint8) for i in inputs]
-    xs = [np.zeros(p.spec.shape[0]) if o else None for p, o in zip(projs, on)]
-    ys = [np.zeros(p.spec.shape[1]) if o else None for p, o in zip(projs, on)]
-    lists = {"bias": kernel.ptrs(bias or [None]), "u": pu, "v": pv, "ref_end": pre_end, "ring": pring, "pending": ppend,
-             "raster": kernel.ptrs(raster or [None]), "spk": pspk, "W": st.weight_ptrs(projs),
-             "x": kernel.ptrs(xs or [None]), "y": kernel.ptrs(ys or [None]), "shared": shared}
-    b = {k: P(kernel.addr(x)) for k, x in (small | lists).items()}
-    # records go into chunks, a new one twice the size when a step might not fit: nothing is copied to grow
-    chunks = [[work.take((2 * trials * st.neurons + (1 << 16), 4), np.int32), 0]]
-    history = {p.spec.name: np.empty((steps,) + p.spec.shape) for p in projs
-               if p.plasticity is not None} if record_weights else None
+    state = BlockState(static, work, projs, learn, trials)
+    written = state.written
+    inputs = RunInputs(net.populations, net.inputs, rasters, biases)
+    arrays = {k: v for k, v in written.items() if k != "pending"} | state.pointer_tables(static, trials) | {
+        "learn": kernel.u8(state.learning or [0]), "W": static.weight_ptrs(projs)} | inputs.pointer_tables()
+    args = static.args | {k: kernel.addr(a) for k, a in arrays.items()} | {"trials": trials, "steps": steps}
+    chunks = RecordChunks(work, 2 * trials * static.neurons + (1 << 16))
+    history = weight_history(projs, steps, record_weights)
     k = 0
     while k < steps:
         k_end = k + 1 if record_weights else steps
-        out = chunks[-1][0]
-        small["n_out"][0] = chunks[-1][1]
-        done = lib.ro_run(
-            I64(k), I64(k_end), I64(trials), I64(steps),
-            I64(st.n_pops), a["size"], a["depth"], a["refractory"], a["reset_interval"], a["reset_offset"],
-            a["keep_u"], a["keep_v"], a["vth"], b["bias"], b["shared"], b["u"], b["v"], b["ref_end"], b["ring"],
-            b["pending"], b["stable"], b["rest"],
-            I64(st.n_in), a["in_size"], b["raster"], b["spk"], b["fired"],
-            I64(st.n_proj), a["pre"], a["post"], a["delay"], a["kind"], b["W"], a["indptr"], a["indices"], a["data"],
-            b["tmp"],
-            b["learn"], a["A_plus"], a["A_minus"], a["dx"], a["dy"], a["w_min"], a["w_max"], a["full"], a["mask"],
-            b["x"], b["y"], b["x_live"], b["y_live"], b["clean"],
-            P(kernel.addr(out)), b["n_out"], I64(len(out)), b["counts"])
+        written["n_out"][0] = chunks.count
+        done = lib.ro_run(k_start=k, k_end=k_end, out=kernel.addr(chunks.last), cap=len(chunks.last), **args)
         if done < 0:
             raise MemoryError("the reference's compiled loop could not allocate its work buffer")
-        chunks[-1][1] = int(small["n_out"][0])
+        chunks.written(int(written["n_out"][0]))
         if done < k_end:  # this chunk is full: go on from the step it stopped at in a new one
-            chunks.append([work.take((2 * len(out), 4), np.int32), 0])
+            chunks.grow()
         k = done
         if history is not None and done == k_end:
-            for p in projs:
-                if p.plasticity is not None:
-                    history[p.spec.name][k - 1] = p.w
-    for p, c in zip(projs, small["clean"]):
+            keep_weights(history, projs, k - 1)
+    for p, c in zip(projs, written["clean"]):
         p.clean = bool(c)
-    work.give(u, v, ref_end, ring, spk, *(c for c, n in chunks if not n))
-    return Recorded([(c, n) for c, n in chunks if n], counts), history
+    state.give_back()
+    return Recorded(chunks.filled(), written["counts"]), history
 
 
 def spikes(compiled, blocks, each=None) -> dict[str, np.ndarray]:
@@ -200,8 +257,8 @@ def spikes(compiled, blocks, each=None) -> dict[str, np.ndarray]:
     def scatter(job):
         (lo, r), cursor = job
         for chunk, n in r.chunks:
-            lib.ro_scatter(P(kernel.addr(chunk)), I64(n), I64(r.counts.shape[1]), I64(lo), P(kernel.addr(dst)),
-                           P(kernel.addr(cursor)))
+            lib.ro_scatter(rec=kernel.addr(chunk), n=n, trials=r.counts.shape[1], lo=lo, dst=kernel.addr(dst),
+                           cursor=kernel.addr(cursor))
 
     jobs = []
     at = 0

@@ -12,7 +12,10 @@ It is loaded only from a folder the user owns and nobody else can write, below
 parents that are the user's alone too (:func:`rankorder.cache.private`: else a
 fresh private folder for this process), and only if its sha256 equals the one
 recorded when it was built; otherwise it is rebuilt. A library that does not
-load or lacks the kernel's entry points is removed and built again.
+load or lacks the kernel's entry points is removed and built again. Each entry
+point's ctypes ``argtypes`` and ``restype`` are declared in kernel_signature.py
+and checked at load against the prototype the library exports; a difference
+leaves the kernel unavailable (``error()`` names the argument).
 ``RANKORDER_NUMPY_ENGINE=numpy`` disables the kernel.
 """
 
@@ -28,6 +31,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from rankorder.backends.numpy import kernel_signature
 
 SOURCE = Path(__file__).with_name("_kernel.c")
 FLAGS = ["-O3", "-march=native", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fno-strict-aliasing"]
@@ -124,16 +129,28 @@ def load():
     except (OSError, AttributeError) as e:
         _error = f"cannot build or load the kernel: {e}"
         return None
+    except kernel_signature.Mismatch as e:  # the declaration is wrong, not the library: rebuilding cannot help
+        _error = f"the kernel's entry points are not the declared ones: {e}"
+        return None
     _lib = lib
     return lib
 
 
-def _open(so: Path):
-    """The library at ``so`` with the kernel's entry points; ``OSError`` or ``AttributeError`` if it has none."""
-    lib = ctypes.CDLL(str(so))
-    lib.ro_run.restype = ctypes.c_int64
-    lib.ro_scatter.restype = None
-    return lib
+class Kernel:
+    """The loaded library's entry points (``ro_run``, ``ro_scatter``), each a kernel_signature.Entry: declared
+    ``argtypes`` and ``restype``, checked against the library's own prototype, called by argument name."""
+
+    def __init__(self, so: Path):
+        self.path = str(so)
+        self._lib = ctypes.CDLL(self.path)
+        entries = kernel_signature.bind(self._lib)
+        self.ro_run, self.ro_scatter = entries["ro_run"], entries["ro_scatter"]
+
+
+def _open(so: Path) -> Kernel:
+    """The library at ``so`` with the kernel's entry points; ``OSError`` or ``AttributeError`` if it has none,
+    kernel_signature.Mismatch if one's prototype is not the declared one."""
+    return Kernel(so)
 
 
 def error() -> str | None:
