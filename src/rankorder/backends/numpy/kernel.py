@@ -158,8 +158,13 @@ def error() -> str | None:
 
 
 def addr(a: np.ndarray | None) -> int:
-    """The data pointer of ``a`` (None -> NULL)."""
-    return 0 if a is None else a.__array_interface__["data"][0]
+    """The data pointer of ``a`` (None -> NULL). A writable contiguous array's through the buffer protocol, about
+    three times as fast as its ``__array_interface__``, which builds a dict."""
+    if a is None:
+        return 0
+    if a.flags.writeable and a.flags.c_contiguous and a.nbytes:
+        return ctypes.addressof(ctypes.c_char.from_buffer(a))
+    return a.__array_interface__["data"][0]
 
 
 def ptrs(arrays) -> np.ndarray:

@@ -23,9 +23,10 @@ which work is skipped (a population at a fixed point, a projection with no
 spike), now decided per block, and a skip never changes a value. The
 spikes of all blocks are put in ``(trial, step, neuron)`` order over all
 trials: the C loop's records are written once into the run's arrays, each
-trial's rows after those of the trials before it (``c_loop.spikes``, a block
-per thread); the NumPy loop's blocks, already in that order, are
-concatenated in block order with their trials offset.
+trial's rows after those of the trials before it (``c_loop.SpikeArrays``, a
+block at a time on each thread: the pool's threads go from their blocks to
+these without waiting to be woken again); the NumPy loop's blocks, already in
+that order, are concatenated in block order with their trials offset.
 """
 
 from __future__ import annotations
@@ -137,31 +138,49 @@ def _pool(compiled) -> ThreadPoolExecutor:
     return pool
 
 
-def _serial(fn, items) -> list:
-    return [fn(x) for x in items]
+def _in_threads(compiled, first, items, then):
+    """``results = [first(x) for x in items]``, then ``filler = then(results)``, then ``filler.fill(job)`` for
+    each of ``filler.jobs``; returns ``filler``. On the calling thread and ``threads - 1`` of the pool's, each
+    taking the next item when done with one (the caller works too, rather than wait: waking an idle core costs
+    time). The pool's threads stay on from the first phase to the second, at a barrier whose last thread to
+    arrive runs ``then``, so that each is woken once per run."""
+    n = min(compiled.threads, len(items))
+    results, lock, phase = [None] * len(items), threading.Lock(), {"todo": iter(range(len(items)))}
 
+    def next_item():
+        with lock:
+            return next(phase["todo"], None)
 
-def _in_threads(compiled, fn, items) -> list:
-    """``[fn(x) for x in items]`` on the calling thread and ``threads - 1`` of the pool's, each taking the next
-    item when done with one (the caller works too, rather than wait: waking an idle core costs time)."""
-    out, todo, lock = [None] * len(items), iter(range(len(items))), threading.Lock()
+    def second_phase():
+        phase["filler"] = then(results)
+        phase["todo"] = iter(range(len(phase["filler"].jobs)))
+
+    barrier = threading.Barrier(n, action=second_phase)
 
     def work():
-        while True:
-            with lock:
-                i = next(todo, None)
-            if i is None:
-                return
-            out[i] = fn(items[i])
+        try:
+            while (i := next_item()) is not None:
+                results[i] = first(items[i])
+        except BaseException:
+            barrier.abort()  # the others leave the barrier (BrokenBarrierError) rather than wait for this one
+            raise
+        barrier.wait()
+        while (i := next_item()) is not None:
+            phase["filler"].fill(phase["filler"].jobs[i])
 
-    helpers = [_pool(compiled).submit(work) for _ in range(min(compiled.threads, len(items)) - 1)]
+    helpers = [_pool(compiled).submit(work) for _ in range(n - 1)]
     try:
         work()
+    except threading.BrokenBarrierError:
+        wait(helpers)
+        for h in helpers:
+            h.result()  # the failure that broke the barrier, where it happened
+        raise
     finally:
         wait(helpers)  # none is left running on the network, also when this thread's item failed
     for h in helpers:
         h.result()  # an item that failed in a pool thread raises here
-    return out
+    return phase["filler"]
 
 
 def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
@@ -170,8 +189,11 @@ def run_blocks(compiled, steps, rasters, trials, learn, biases, record_weights):
     if compiled.engine == "c":
         spans = blocks(trials, c_blocks(compiled.threads))
         record = lambda span: (span[0], c_loop.record(compiled, *_slices(job, *span))[0])  # noqa: E731
-        each = _serial if compiled.threads == 1 else (lambda fn, items: _in_threads(compiled, fn, items))
-        spikes = c_loop.spikes(compiled, each(record, spans), each)
+        if compiled.threads == 1:
+            spikes = c_loop.spikes(compiled, [record(span) for span in spans])
+        else:
+            arrays = _in_threads(compiled, record, spans, lambda recorded: c_loop.SpikeArrays(compiled, recorded))
+            spikes = arrays.done()
     elif hasattr(os, "fork") and trials * steps * sum(p.size for p in compiled.network.populations) >= FORK_WORK:
         spikes = _gather(_in_children(job, blocks(trials, compiled.threads)))
     else:
