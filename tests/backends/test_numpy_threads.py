@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -189,3 +190,61 @@ def test_a_failing_worker_process_is_reported_and_none_is_left(monkeypatch):
         compiled.run(steps, batch)
     with pytest.raises(ChildProcessError):
         os.waitpid(-1, os.WNOHANG)
+
+
+def _run_within(seconds, fn):
+    """``fn()``'s exception or None, asserting it returned within ``seconds`` (a thread left waiting at the
+    blocks' barrier would hang the run)."""
+    out = {}
+
+    def go():
+        try:
+            fn()
+        except BaseException as e:  # noqa: BLE001 - handed to the test
+            out["error"] = e
+
+    t = threading.Thread(target=go, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), "the run did not return: a thread is left waiting"
+    return out.get("error")
+
+
+@pytest.mark.parametrize("where", ["pool thread", "calling thread", "spike arrays"])
+def test_a_failure_on_either_thread_or_between_the_phases_is_raised_and_the_next_run_is_right(monkeypatch, where):
+    """The C loop's two phases on two threads (blocks, then their spikes, across a barrier): a failure in a
+    block on the pool's thread, on the calling thread, or in laying out the spike arrays between the phases is
+    raised where the run was called, no thread is left waiting, and the next run is the literal loop's."""
+    if "c" not in engines():
+        pytest.skip("the C loop is not available here")
+    net, runs = scenarios.stdp_pairs()
+    steps = runs[0]["steps"]
+    rng = np.random.default_rng(5)
+    batch = {"pre": rng.random((8, steps, 3)) < 0.3, "teach": rng.random((8, steps, 2)) < 0.1}
+    compiled = BACKEND.compile(net, engine="c", threads=2)
+    real_record, real_arrays = c_loop.record, c_loop.SpikeArrays
+    took, caller = {"pool": threading.Event(), "caller": threading.Event()}, {}
+
+    def record(compiled, *a):  # each thread takes a block, and waits until the other has taken one too
+        me, other = ("caller", "pool") if threading.current_thread() is caller["thread"] else ("pool", "caller")
+        took[me].set()
+        assert took[other].wait(30)
+        if where == me.replace("caller", "calling") + " thread":
+            raise ValueError("block failed")
+        return real_record(compiled, *a)
+
+    def arrays(*a):
+        raise ValueError("block failed")
+
+    def run():  # called from a thread of its own, so that a run left waiting fails the test instead of hanging
+        caller["thread"] = threading.current_thread()
+        compiled.run(steps, batch)
+
+    monkeypatch.setattr(c_loop, "record", record)
+    if where == "spike arrays":
+        monkeypatch.setattr(c_loop, "SpikeArrays", arrays)
+    error = _run_within(20, run)
+    assert isinstance(error, ValueError) and str(error) == "block failed", error
+    monkeypatch.setattr(c_loop, "record", real_record)
+    monkeypatch.setattr(c_loop, "SpikeArrays", real_arrays)
+    assert_identical(Literal(net).run(steps, batch), compiled.run(steps, batch))
