@@ -12,7 +12,8 @@ memory for the first time (``first_test_run_s``); the others reuse its workspace
 
 Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best ``threads=1`` wall over best
 ``threads=2`` wall), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
-in all three, and the load average before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
+in all three, the load average before and after, and then, in separate runs on the C loop, the CPU
+milliseconds of each part of a run on one thread and on two (``cpu_ms_per_part``: benchmarks/run_parts.py). Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
 
     .venv/bin/python benchmarks/reference_batch.py                  # both workloads
     .venv/bin/python benchmarks/reference_batch.py --only traversals_400 [--engine numpy]
@@ -32,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+import run_parts  # noqa: E402
 
 from rankorder import backends, io  # noqa: E402
 from rankorder.backends.numpy import parallel_trials  # noqa: E402
@@ -105,6 +107,8 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
         same_decisions &= bool(np.array_equal(want[1], got[1]))
         del got
     best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
+    parts = {f"threads_{t}": run_parts.cpu_ms_per_part(compiled, steps, stim, t, max(repeats, 3))
+             for t in (1, 2)} if compiled.engine == "c" else None
     return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
             "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
             "blocks": {"threads_1": C_BLOCKS(1), "threads_2": C_BLOCKS(2), "one_block": 1},
@@ -114,6 +118,7 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
             "speedup_over_one_block": best["one_block"] / best["threads_2"],
             "identical_decisions": same_decisions, "identical_spikes": same_spikes,
             "decided": int(np.sum(want[1] >= 0)), "spikes": int(sum(len(s) for s in want[0].values())),
+            "cpu_ms_per_part": parts,
             "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
 
 

@@ -168,6 +168,12 @@ def test_reference_batch_benchmark_records_both_thread_counts(tmp_path):
     assert w["speedup"] == w["threads_1"]["best_wall_s"] / w["threads_2"]["best_wall_s"]
     assert w["first_test_run_s"] == w["threads_1"]["runs"][0]["wall_s"] and w["blocks"]["threads_2"] == 4
     assert len(w["load_average_before"]) == len(w["load_average_after"]) == 3
+    for parts in w["cpu_ms_per_part"].values():  # CPU per part: the kernel's share of the whole, the rest outside
+        whole, outside = parts["whole run (process CPU of compiled.run)"], parts["outside the kernel"]
+        kernel_ms = parts["kernel's step loop (ro_run)"] + parts["kernel's scatter of records (ro_scatter)"]
+        assert 0 < kernel_ms < whole and abs(whole - kernel_ms - outside) < 0.01
+        blocks, set_up = (next(v for k, v in parts.items() if k.startswith(name)) for name in ("blocks ", "blocks'"))
+        assert 0 < set_up and parts["kernel's step loop (ro_run)"] + set_up < blocks
 
 
 def test_a_failing_worker_process_is_reported_and_none_is_left(monkeypatch):
