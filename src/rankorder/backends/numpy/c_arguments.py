@@ -91,6 +91,7 @@ class Static:
         self.neurons = int(self.spk_off[-1])  # per trial, inputs included: every one may spike in a step
         self.largest = max([self.n_pops + self.n_in] + sizes + [i.size for i in inputs])
         self._weights = (None, None)
+        self._plastic = [i for i, p in enumerate(projs) if p.plasticity is not None]
         # a block's state buffer, per trial: u, v (float64), refractory ends (int64), rings (float64), then the
         # spikes (uint8); each kind's pointer table is a slice of one table of byte offsets per trial
         per_trial, entries, self.table_at = 0, [], {}
@@ -120,9 +121,10 @@ class Static:
         self.block_args["pending"] = self.block["pending_table"][0]
 
     def weight_ptrs(self, projs) -> np.ndarray:
-        """The projections' weight pointers, made again only when a weight array is replaced (set_weights)."""
+        """The projections' weight pointers, made again only when a weight array is replaced (set_weights, which
+        replaces only plastic ones)."""
         ws = self._weights[0]
-        if ws is None or any(a is not p.w for a, p in zip(ws, projs)):
+        if ws is None or any(ws[i] is not projs[i].w for i in self._plastic):
             ws = [p.w for p in projs]
             self._weights = ws, kernel.ptrs(ws or [None])
         return self._weights[1]

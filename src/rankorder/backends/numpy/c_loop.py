@@ -97,7 +97,7 @@ def record(compiled, steps, rasters, trials, learn, biases, record_weights):
         k = done
         if history is not None and done == k_end:
             keep_weights(history, projs, k - 1)
-    for p, c in zip(projs, block.clean):
+    for p, c in zip(projs, block.clean.tolist()):
         p.clean = bool(c)
     block.give_back()
     return Recorded(chunks.filled(), block.counts), history
