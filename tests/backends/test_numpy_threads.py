@@ -254,3 +254,18 @@ def test_a_failure_on_either_thread_or_between_the_phases_is_raised_and_the_next
     monkeypatch.setattr(c_loop, "record", real_record)
     monkeypatch.setattr(c_loop, "SpikeArrays", real_arrays)
     assert_identical(Literal(net).run(steps, batch), compiled.run(steps, batch))
+
+
+def test_weights_set_between_runs_are_the_ones_the_next_run_uses():
+    """set_weights replaces a plastic projection's array: the C loop's weight pointers must follow it."""
+    net, runs = traversal_runs(4, seed=6, train=2, test=2)
+    literal, compiled = Literal(net), [BACKEND.compile(net, engine=e, threads=t) for e in engines() for t in (1, 2)]
+    rng = np.random.default_rng(6)
+    for c in [literal] + compiled:
+        c.run(**runs[-1])  # a first run: the pointers of the weights at compile time
+    weights = {k: rng.uniform(0.0, 1.0, w.shape) for k, w in literal.weights.items()}
+    for c in [literal] + compiled:
+        c.set_weights(weights)
+    want = literal.run(**runs[-1])
+    for c in compiled:
+        assert_identical(want, c.run(**runs[-1]))
