@@ -5,10 +5,10 @@ and on the machines measured here (docs/performance.md) that costs more
 than the loop's own work on it, and does not divide between threads. So a
 run takes its buffers from here and gives them back when done: the blocks
 of a batch (parallel_trials.py) reuse each other's state buffers, and the next run
-reuses this one's records. The spike arrays a run returns are lent
-(``lend``): their memory comes back here when the caller has dropped the
-array and every view of it, for a later run to reuse; an array the caller
-keeps is never touched again.
+reuses this one's records. The spike arrays a run returns are slices of
+one lent array (``lend``): its memory comes back here when the caller has
+dropped every one of them and every view of them, for a later run to
+reuse; an array the caller keeps is never touched again.
 
 Kept between runs: at most the bytes the last run took, its most recently
 returned buffers first (``end_run``); the rest is freed. Spike arrays
