@@ -72,8 +72,13 @@ def _ctype(c_type: str):
 
 
 def exported(lib, name: str) -> str:
-    """The prototype the library exports for ``name`` (its ``<name>_signature`` string)."""
-    return ctypes.string_at(ctypes.addressof(ctypes.c_char.in_dll(lib, f"{name}_signature"))).decode("ascii")
+    """The prototype the library exports for ``name`` (its ``<name>_signature`` string); ``AttributeError`` if
+    it exports none."""
+    try:
+        text = ctypes.c_char.in_dll(lib, f"{name}_signature")
+    except ValueError:  # what ctypes raises for a missing symbol here
+        raise AttributeError(f"the library exports no {name}_signature") from None
+    return ctypes.string_at(ctypes.addressof(text)).decode("ascii")
 
 
 def check(name: str, library_prototype: str) -> tuple[str, list[tuple[str, str]]]:
