@@ -3,8 +3,8 @@ it records.
 
 Its arguments are built by c_arguments.py: what no run changes once per compiled network, a block's state
 and the rest per block. The state buffer and the spike records are taken from the compiled network's
-workspace (workspace.py) and given back; the spike arrays returned are lent from it, and come back when the
-caller drops them.
+workspace (workspace.py) and given back; the spike arrays returned are slices of one array lent from it,
+which comes back when the caller has dropped them all.
 """
 
 from __future__ import annotations
