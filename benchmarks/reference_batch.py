@@ -12,7 +12,8 @@ memory for the first time (``first_test_run_s``); the others reuse its workspace
 
 Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best ``threads=1`` wall over best
 ``threads=2`` wall), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
-in all three, and the load average before and after. Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
+in all three, the load average before and after, and then, in separate runs on the C loop, the CPU
+milliseconds of each part of a run on one thread and on two (``cpu_ms_per_part``: benchmarks/run_parts.py). Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
 
     .venv/bin/python benchmarks/reference_batch.py                  # both workloads
     .venv/bin/python benchmarks/reference_batch.py --only traversals_400 [--engine numpy]
@@ -32,14 +33,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+import run_parts  # noqa: E402
 
 from rankorder import backends, io  # noqa: E402
-from rankorder.backends.numpy import split  # noqa: E402
+from rankorder.backends.numpy import parallel_trials  # noqa: E402
 from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise  # noqa: E402
 from rankorder.traversal import test_stimulus, train_and_test, traversal_network  # noqa: E402
 
 OUT = common.RESULTS / "reference_batch.json"
-C_BLOCKS = split.c_blocks
+C_BLOCKS = parallel_trials.c_blocks
 
 
 def traversals_400(trials_per_object: int = 200, train: int = 50):
@@ -63,7 +65,7 @@ def scale_77x64(n_features: int = 64, n_classes: int = 77, train: int = 2, test:
 WORKLOADS = {"traversals_400": traversals_400, "scale_77x64": scale_77x64}
 
 
-#: what is timed: (threads, blocks or None for the C loop's own split.c_blocks); "one_block" is a one-thread run
+#: what is timed: (threads, blocks or None for the C loop's own parallel_trials.c_blocks); "one_block" is a one-thread run
 #: as before runs were split
 VARIANTS = {"threads_1": (1, None), "threads_2": (2, None), "one_block": (1, 1)}
 
@@ -83,12 +85,12 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
     for v in order:
         threads, n_blocks = VARIANTS[v]
         compiled.threads = threads
-        split.c_blocks = (lambda t: n_blocks) if n_blocks else C_BLOCKS
+        parallel_trials.c_blocks = (lambda t: n_blocks) if n_blocks else C_BLOCKS
         w0, c0, u0 = time.perf_counter(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
         try:
             r = compiled.run(steps, stim)
         finally:
-            split.c_blocks = C_BLOCKS
+            parallel_trials.c_blocks = C_BLOCKS
         u1 = resource.getrusage(resource.RUSAGE_SELF)
         # user and system CPU apart: the system's share is the kernel's work on first-touched memory
         runs[v].append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
@@ -103,6 +105,8 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
         same_decisions &= bool(np.array_equal(want[1], got[1]))
         del got
     best = {v: min(x["wall_s"] for x in runs[v]) for v in VARIANTS}
+    parts = {f"threads_{t}": run_parts.cpu_ms_per_part(compiled, steps, stim, t, max(repeats, 3))
+             for t in (1, 2)} if compiled.engine == "c" else None
     return {"test_trials": int(test_x.shape[0]), "steps_per_trial": steps,
             "neurons": sum(p.size for p in net.populations), "engine": compiled.engine,
             "blocks": {"threads_1": C_BLOCKS(1), "threads_2": C_BLOCKS(2), "one_block": 1},
@@ -112,6 +116,7 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
             "speedup_over_one_block": best["one_block"] / best["threads_2"],
             "identical_decisions": same_decisions, "identical_spikes": same_spikes,
             "decided": int(np.sum(want[1] >= 0)), "spikes": int(sum(len(s) for s in want[0].values())),
+            "cpu_ms_per_part": parts,
             "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
 
 
