@@ -44,7 +44,8 @@ from rankorder.backends.numpy import BACKEND as REFERENCE  # noqa: E402
 from rankorder.backends.pynn import translation as tr  # noqa: E402
 from rankorder.deploy import nir as dnir  # noqa: E402
 from rankorder.deploy import spinnaker  # noqa: E402
-from rankorder.deploy.spinnaker import limits  # noqa: E402
+from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds  # noqa: E402
+from rankorder.deploy.spinnaker.voltage_scale import voltage_scales  # noqa: E402
 from rankorder.experiments.network import trained_example  # noqa: E402
 from rankorder.experiments.objects import NOISE_SIGMA, TRAVERSAL_OBJECTS, example_traversals  # noqa: E402
 from rankorder.model import LIF, Network, Projection, SpikeInput  # noqa: E402
@@ -79,7 +80,7 @@ def slower_integrators(data: dict) -> None:
     for pr in data["projections"]:
         if pr["post"] in scale:
             pr["connections"] = [[a, b, w * scale[pr["post"]], d] for a, b, w, d in pr["connections"]]
-    more = limits.voltage_scales(data)  # on top of the exported scales: every voltage of the bound is linear in 1/s
+    more = voltage_scales(data)  # on top of the exported scales: every voltage of the bound is linear in 1/s
     for p in data["populations"]:
         k, q = more[p["name"]], p["params"]
         if k > 1:
@@ -124,7 +125,7 @@ def spinnaker_on_nest(net) -> dict:
 def voltage_scales(data: dict) -> dict:
     """The populations on a voltage scale s > 1: s, the alpha bound at s (mV) and V's s16.15 step / v_thresh."""
     out = {}
-    for b in limits.alpha_bounds(data):
+    for b in alpha_bounds(data):
         s = next(p["v_scale"] for p in data["populations"] if p["name"] == b["population"])
         if s > 1:
             row = out.setdefault(b["population"], {"v_scale": s, "alpha_bound_mV": 0.0,

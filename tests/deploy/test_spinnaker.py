@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rankorder.deploy import spinnaker
-from rankorder.deploy.spinnaker import limits
+from rankorder.deploy.spinnaker.packing import spinnaker1_cores, spinnaker2_estimate
 from rankorder.errors import RankorderError
 from rankorder.model import LIF, Network, Projection, SpikeInput
 from rankorder.experiments.objects import NOISY_TRIALS, example_traversals
@@ -36,13 +36,20 @@ def test_bundle_data_translates_every_synapse(tmp_path):
 def test_spinnaker2_splits_a_large_population_and_refuses_an_unsplittable_neuron():
     big = Network((LIF("p", 600, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 10),),
                   (Projection("w", "in", "p", "all_to_all", 0.1),))
-    est = limits.spinnaker2_estimate(big)
+    est = spinnaker2_estimate(big)
     row = est["populations"][0]
     assert row["pes"] == 3 and row["split"] and est["total"]["split"] == ["p"]  # 250 neurons per PE
     wide = Network((LIF("q", 1, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 30000),),
                    (Projection("w", "in", "q", "all_to_all", 0.1),))
     with pytest.raises(RankorderError, match="population 'q' has 30000 incoming synapses"):
-        limits.spinnaker2_estimate(wide)
+        spinnaker2_estimate(wide)
+
+
+def test_spinnaker1_cores_are_256_neurons_a_core_rounded_up():
+    net = Network((LIF("a", 256, du=1.0, dv=1.0, vth=0.5), LIF("b", 257, du=1.0, dv=1.0, vth=0.5),
+                   LIF("c", 1, du=1.0, dv=1.0, vth=0.5)), (SpikeInput("in", 1),),
+                  (Projection("w", "in", "a", "all_to_all", 0.1),))
+    assert spinnaker1_cores(net) == {"a": 1, "b": 2, "c": 1}
 
 
 def test_virtual_board_mapping(tmp_path):

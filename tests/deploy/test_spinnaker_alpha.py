@@ -11,6 +11,7 @@ import pytest
 
 from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker import limits
+from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds
 from rankorder.errors import RankorderError
 from rankorder.model import LIF, Network, Projection, SpikeInput
 from rankorder.traversal import traversal_network
@@ -29,7 +30,7 @@ def test_the_bound_is_summed_weight_times_tau_syn_over_dt_plus_i_offset():
                   (Projection("w", "in", "p", "all_to_all", np.array([[0.2, 0.1], [0.3, 0.1], [0.4, 0.1]])),))
     data = spinnaker.network_data(net)
     q = data["populations"][0]["params"]
-    exc = {b["receptor"]: b for b in limits.alpha_bounds(data)}["excitatory"]
+    exc = {b["receptor"]: b for b in alpha_bounds(data)}["excitatory"]
     w = np.asarray(data["projections"][0]["connections"])  # no .tail: du = 0.5 keeps its memory
     summed = w[w[:, 1] == 0, 2].sum()
     current = summed * q["tau_syn_E"] / data["dt_ms"] + q["i_offset"][0]

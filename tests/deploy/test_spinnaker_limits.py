@@ -1,5 +1,5 @@
-"""limits.py's two roundings at their boundaries: sPyNNaker's ring-buffer shift (one more at an exact power of two)
-and the least power-of-two voltage scale."""
+"""Two roundings at their boundaries: sPyNNaker's ring-buffer shift (one more at an exact power of two)
+(limits.py) and the least power-of-two voltage scale (voltage_scale.py)."""
 
 import json
 import os
@@ -10,6 +10,7 @@ import pytest
 
 from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker import limits
+from rankorder.deploy.spinnaker import voltage_scale as vs
 
 #: a receptor's summed max weight W (nA) -> the shift sPyNNaker 7.4.1 chooses, range 0 .. just under 2^shift
 #: (the numbers sPyNNaker's own get_ring_buffer_shifts gives, below)
@@ -56,8 +57,8 @@ TOP = limits.SPYNNAKER_RANGES["max_abs_parameter"]
 def _scale(monkeypatch, need, cm=1.0, current=1.0):
     """voltage_scales of one population whose alpha bound (at s = 1) is ``need`` mV."""
     row = {"population": "p", "alpha_mV": need, "alpha_minus_v_mV": -need / 2, "largest_current": {"nA": current}}
-    monkeypatch.setattr(limits, "alpha_bounds", lambda data: [row])
-    return limits.voltage_scales({"populations": [{"name": "p", "params": {"cm": [cm, -cm / 2]}}]})["p"]
+    monkeypatch.setattr(vs, "alpha_bounds", lambda data: [row])
+    return vs.voltage_scales({"populations": [{"name": "p", "params": {"cm": [cm, -cm / 2]}}]})["p"]
 
 
 @pytest.mark.parametrize("ratio, s", [(0.5, 1), (0.999999, 1), (1.0, 2), (1.000001, 2), (1.5, 2), (2.0, 4), (3.0, 4),

@@ -33,6 +33,9 @@ import numpy as np
 from rankorder import io
 from rankorder.backends.pynn import translation as tr
 from rankorder.deploy.spinnaker import limits, reports, schema
+from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds
+from rankorder.deploy.spinnaker.packing import spinnaker2_estimate
+from rankorder.deploy.spinnaker.voltage_scale import voltage_scales
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network, SpikeInput
 from rankorder.model.stimulus import default_raster
@@ -75,12 +78,12 @@ def network_data(net: Network, scale_voltages: bool = True) -> dict:
     """The network as IF_curr_exp populations and from-list projections (frozen weights).
 
     ``scale_voltages``: each population on the least power-of-two voltage scale that keeps sPyNNaker's
-    alpha = I tau_m / cm within s16.15 (limits.voltage_scales, translation.V_SCALE); False: every scale 1.
+    alpha = I tau_m / cm within s16.15 (voltage_scale.py, translation.V_SCALE); False: every scale 1.
     """
     dt = net.dt * 1e3
     data = _data(net, {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations})
     if scale_voltages:
-        scales = limits.voltage_scales(data)
+        scales = voltage_scales(data)
         if any(s != 1.0 for s in scales.values()):
             data = _data(net, {p.name: tr.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
     return data
@@ -191,13 +194,13 @@ def script_text() -> str:
 
 def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict:
     """Write the script and data/; refuses (by name and value) anything outside sPyNNaker's ranges. Returns the
-    weight resolution per post population and receptor and the current / alpha bounds (limits.alpha_bounds)."""
+    weight resolution per post population and receptor and the current / alpha bounds (alpha_bound.alpha_bounds)."""
     data = network_data(net)
     resolution = limits.check_spynnaker_ranges(data)
     io.write_json(out / "data" / "network.json", data)
     io.write_json(out / "data" / "stimulus.json", example_stimulus(net, examples))
     io.write_text(out / SCRIPT, script_text())
-    return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": limits.alpha_bounds(data)}
+    return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": alpha_bounds(data)}
 
 
 def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
@@ -236,8 +239,7 @@ def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
 
 def export(network: Network, out: str | Path, source=None, map_board: bool = True, examples: tuple | None = None) -> Path:
     out = Path(out)
-    estimate = limits.spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
-    limits.check_spinnaker1(network)
+    estimate = spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
     checked = write_bundle(network, out, examples)
     io.write_json(out / "spinnaker2.json", estimate)
     summary = {"network": network.name, "source": str(source) if source is not None else None,
