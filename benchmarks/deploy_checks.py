@@ -97,7 +97,8 @@ def spinnaker_on_nest(net) -> dict:
                              (slower_integrators, 0.15, "integrators_tau_m_2^15_dt_noise_0.15")):
         with tempfile.TemporaryDirectory() as d:
             b = Path(d)
-            spinnaker.export(net, b, map_board=False, examples=example_traversals(2, sigma=sigma))
+            features, labels = example_traversals(2, sigma=sigma)
+            spinnaker.export(net, b, map_board=False, examples=(*test_stimulus(net, features), labels))
             f = b / "data" / "network.json"
             data = json.loads(f.read_text())
             if edit is not None:

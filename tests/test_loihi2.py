@@ -11,6 +11,7 @@ import pytest
 
 from rankorder.backends.numpy import BACKEND as REFERENCE
 from rankorder.deploy.loihi2 import export
+from rankorder.commands.export import loihi2_training, target_options
 from rankorder.fixed_point import quantise
 from rankorder.fixed_point import formats as F
 from rankorder.errors import RankorderError
@@ -204,7 +205,7 @@ def test_bad_reset_interval_is_one_line_and_exit_2(tmp_path):
 def _assert_refused(net, edit, fragment, tmp_path):
     import re
 
-    bundle = export(net, tmp_path / "b")
+    bundle = export(net, tmp_path / "b", **target_options("loihi2", net))
     bundle = bundle.parent
     m = json.loads((bundle / "manifest.json").read_text())
     edit(m)
@@ -222,7 +223,8 @@ def _assert_refused(net, edit, fragment, tmp_path):
 
 @pytest.mark.parametrize("name", ["load_bundle.py", "lava_graph.py", "resources.json"])
 def test_a_changed_byte_in_any_listed_file_fails_the_check(tmp_path, name):
-    bundle = export(traversal_network(3, 2, levels=8), tmp_path / "b").parent
+    net = traversal_network(3, 2, levels=8)
+    bundle = export(net, tmp_path / "b", training=loihi2_training(net)).parent
     assert _load(bundle, "--check").returncode == 0
     bare = subprocess.run([sys.executable, "-S", str(bundle / "load_bundle.py"), str(bundle), "--check"],
                           capture_output=True, text=True)  # no site-packages: the check needs neither numpy nor lava
@@ -242,7 +244,8 @@ def test_interrupted_load_leaves_no_lava_worker(tmp_path):
     import time
 
     pytest.importorskip("lava")
-    bundle = export(traversal_network(3, 2, levels=8), tmp_path / "uniq-bundle-dir").parent
+    net = traversal_network(3, 2, levels=8)
+    bundle = export(net, tmp_path / "uniq-bundle-dir", training=loihi2_training(net)).parent
     np.savez(tmp_path / "stim.npz", contacts=np.zeros((1, 200000, 3), bool))
     p = subprocess.Popen([sys.executable, str(bundle / "load_bundle.py"), str(bundle), "--stimulus",
                           str(tmp_path / "stim.npz"), "--steps", "200000", "--out", str(tmp_path / "o.npz")],

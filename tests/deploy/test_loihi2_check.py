@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from rankorder.deploy.loihi2 import export
+from rankorder.commands.export import loihi2_training
 from rankorder.deploy.loihi2.bundle import loader_source
 from rankorder.fixed_point import formats
 from rankorder.model import LIF, Network, Projection, SpikeInput
@@ -21,7 +22,8 @@ from tests.reliability import corpus
 
 @pytest.fixture(scope="module")
 def template(tmp_path_factory):
-    return export(traversal_network(3, 2, levels=8), tmp_path_factory.mktemp("t") / "b").parent
+    net = traversal_network(3, 2, levels=8)
+    return export(net, tmp_path_factory.mktemp("t") / "b", training=loihi2_training(net)).parent
 
 
 @pytest.fixture
@@ -382,4 +384,5 @@ def test_export_runs_the_bundles_own_check_on_what_it_wrote(tmp_path, monkeypatc
     monkeypatch.setattr(schema, "FIELDS", tight)
     with pytest.raises(RankorderError, match=r"the bundle written fails its check: manifest.json: "
                                              r"graph.populations\[0\] 'features'.du = 4095: outside"):
-        export(traversal_network(3, 2, levels=8), tmp_path / "b")
+        net = traversal_network(3, 2, levels=8)
+        export(net, tmp_path / "b", training=loihi2_training(net))

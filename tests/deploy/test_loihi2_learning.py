@@ -11,6 +11,7 @@ import pytest
 
 from rankorder.backends.numpy import BACKEND as REFERENCE
 from rankorder.deploy.loihi2 import export
+from rankorder.commands.export import loihi2_training
 from rankorder.errors import RankorderError
 from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset
 from rankorder.fixed_point import formats as F
@@ -22,7 +23,7 @@ from rankorder.traversal import params_of, teacher_bias, training_stimulus, trav
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     net = traversal_network(3, 2, levels=4, contacts=2)
-    return net, export(net, tmp_path_factory.mktemp("learn") / "B").parent
+    return net, export(net, tmp_path_factory.mktemp("learn") / "B", training=loihi2_training(net)).parent
 
 
 def _manifest(b):
@@ -58,6 +59,13 @@ def test_a_network_without_a_training_schedule_has_none(tmp_path):
     net = Network((LIF("n", 2, du=1.0, dv=1.0, vth=0.5),), (SpikeInput("in", 2),),
                   (Projection("p", "in", "n", "one_to_one", 0.75),))
     assert _manifest(export(net, tmp_path / "B").parent)["training"] is None
+
+
+def test_a_traversal_network_needs_its_training_phases(tmp_path):
+    net = traversal_network(3, 2, levels=4, contacts=2)
+    with pytest.raises(RankorderError, match=r"loihi2 bundle: a traversal network needs its training phases"):
+        export(net, tmp_path / "B")
+    assert not (tmp_path / "B").exists()
 
 
 def _plastic(w_max: float, w0: float = 0.875) -> Network:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from rankorder.deploy.loihi2 import export, limits
+from rankorder.commands.export import loihi2_training
 from rankorder.errors import RankorderError
 from rankorder.fixed_point import formats, quantise
 from rankorder.model import LIF, Network, Projection, SpikeInput
@@ -142,7 +143,8 @@ def _field_edits():
 
 @pytest.fixture(scope="module")
 def traversal_bundle(tmp_path_factory):
-    return export(traversal_network(3, 2, levels=8), tmp_path_factory.mktemp("t") / "b").parent
+    net = traversal_network(3, 2, levels=8)
+    return export(net, tmp_path_factory.mktemp("t") / "b", training=loihi2_training(net)).parent
 
 
 @pytest.mark.parametrize("name", sorted(_field_edits()))

@@ -12,13 +12,14 @@ from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker.packing import spinnaker1_cores, spinnaker2_estimate
 from rankorder.errors import RankorderError
 from rankorder.model import LIF, Network, Projection, SpikeInput
-from rankorder.experiments.objects import NOISY_TRIALS, example_traversals
+from rankorder.commands.export import spinnaker_examples
+from rankorder.experiments.objects import NOISY_TRIALS
 from rankorder.traversal import traversal_network
 
 
 def test_bundle_data_translates_every_synapse(tmp_path):
     net = traversal_network(3, 2)
-    spinnaker.write_bundle(net, tmp_path, example_traversals(2))
+    spinnaker.write_bundle(net, tmp_path, spinnaker_examples(net))
     data = json.loads((tmp_path / "data" / "network.json").read_text())
     by_name = {p["name"]: p for p in data["projections"]}
     for pr in net.projections:
@@ -55,7 +56,7 @@ def test_spinnaker1_cores_are_256_neurons_a_core_rounded_up():
 def test_virtual_board_mapping(tmp_path):
     pytest.importorskip("spynnaker")
     net = traversal_network(3, 2, levels=4)
-    summary = json.loads(spinnaker.export(net, tmp_path, examples=example_traversals(2)).read_text())
+    summary = json.loads(spinnaker.export(net, tmp_path, examples=spinnaker_examples(net)).read_text())
     vb = summary["spinnaker1_virtual_board"]
     placed = {name for name, v in vb["vertices"].items() if v["cores"]}
     assert {p.name for p in net.populations} | {i.name for i in net.inputs} <= placed
@@ -83,7 +84,8 @@ def test_weight_resolution_is_spynnakers_own(tmp_path):
     """The ring-buffer shifts sPyNNaker itself chooses when it maps the bundle (virtual board) give the weight
     resolution the export reports, receptor by receptor."""
     pytest.importorskip("spynnaker")
-    checked = spinnaker.write_bundle(traversal_network(3, 2, levels=4), tmp_path / "S", example_traversals(2))
+    net = traversal_network(3, 2, levels=4)
+    checked = spinnaker.write_bundle(net, tmp_path / "S", spinnaker_examples(net))
     home = tmp_path / "home"
     home.mkdir()
     (home / ".spynnaker.cfg").write_text(spinnaker.CONFIG.replace("mode = Debug", "mode = Production"))
@@ -169,3 +171,16 @@ def test_one_step_pulses_end_on_time(tmp_path):
     got = json.loads((tmp_path / "results-nest.json").read_text())["trials"][0]["spikes"]["p"]
     # 2 x 0.45 = 0.9 stays below 1 (it crossed it with the synapse's memory); 2 x 0.55 = 1.1 fires once
     assert [len(s) for s in got] == [0, 1]
+
+
+def test_a_traversal_network_needs_its_example_trials_and_their_shapes_are_checked(tmp_path):
+    net = traversal_network(3, 2, levels=4)
+    with pytest.raises(RankorderError, match=r"a traversal network needs example trials, examples=\(stimulus, "):
+        spinnaker.write_bundle(net, tmp_path / "A")
+    stim, steps, labels = spinnaker_examples(net)
+    with pytest.raises(RankorderError, match=rf"example stimulus 'contacts' has shape \({len(labels)}, {steps - 1}, "
+                                             rf"\d+\), the network needs \({len(labels)} trials, {steps} steps"):
+        spinnaker.write_bundle(net, tmp_path / "B", ({**stim, "contacts": stim["contacts"][:, 1:]}, steps, labels))
+    with pytest.raises(RankorderError, match="example stimulus 'nose' is not an input of the network"):
+        spinnaker.write_bundle(net, tmp_path / "C", ({**stim, "nose": stim["contacts"]}, steps, labels))
+    assert not any((tmp_path / d).exists() for d in "ABC")

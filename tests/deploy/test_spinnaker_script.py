@@ -16,7 +16,7 @@ from rankorder.deploy import spinnaker
 from rankorder.deploy.spinnaker import schema
 from rankorder.deploy.spinnaker.checking import check_bundle
 from rankorder.errors import RankorderError
-from rankorder.experiments.objects import example_traversals
+from rankorder.commands.export import spinnaker_examples
 from rankorder.model import LIF, Network, Projection, Readout, SpikeInput
 from rankorder.traversal import traversal_network
 
@@ -294,7 +294,8 @@ def test_check_bundle_refuses_a_linked_or_missing_bundle(bundle, tmp_path):
 @pytest.fixture(scope="module")
 def traversal(tmp_path_factory):
     out = tmp_path_factory.mktemp("trav") / "S"
-    spinnaker.write_bundle(traversal_network(3, 2), out, example_traversals(2))
+    net = traversal_network(3, 2)
+    spinnaker.write_bundle(net, out, spinnaker_examples(net))
     return out
 
 

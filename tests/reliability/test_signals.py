@@ -134,9 +134,11 @@ def test_lava_workers_die_with_a_killed_rankorder(tmp_path):
 def test_lava_workers_die_with_a_killed_bundle_loader(tmp_path):
     pytest.importorskip("lava")
     from rankorder.deploy.loihi2 import export
+    from rankorder.commands.export import loihi2_training
     from rankorder.traversal import traversal_network
 
-    bundle = export(traversal_network(3, 2, levels=8), tmp_path / "killed-loader-bundle").parent
+    net = traversal_network(3, 2, levels=8)
+    bundle = export(net, tmp_path / "killed-loader-bundle", training=loihi2_training(net)).parent
     np.savez(tmp_path / "stim.npz", contacts=np.zeros((1, 200000, 3), bool))
     p = _start([str(bundle / "load_bundle.py"), str(bundle), "--stimulus", str(tmp_path / "stim.npz"), "--steps",
                 "200000", "--out", str(tmp_path / "o.npz")])

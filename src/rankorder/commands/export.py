@@ -53,7 +53,7 @@ def export(source: Path = typer.Argument(..., help="A network file or a run dire
     module = importlib.import_module(TARGETS[target])
     with runs.staging(out, lock=out) as tmp:
         tmp = tmp.resolve()  # absolute: a writer may run a tool in another working directory
-        options = {**_options(target, net), **({"profile": nir_profile} if target == "nir" else {})}
+        options = {**target_options(target, net), **({"profile": nir_profile} if target == "nir" else {})}
         written = Path(module.export(net, tmp, source=source, **options))
     final = out / written.relative_to(tmp) if written.is_relative_to(tmp) else written
     typer.echo(f"wrote {final}")
@@ -61,14 +61,34 @@ def export(source: Path = typer.Argument(..., help="A network file or a run dire
         typer.echo(f"{final.name} sha256 {hashlib.sha256(final.read_bytes()).hexdigest()}")
 
 
-def _options(target: str, net) -> dict:
-    """What a target needs beyond the network: a SpiNNaker bundle of a traversal network runs the paper's objects."""
-    if target == "spinnaker" and dict(net.metadata).get("builder") == "traversal_network":
-        from rankorder.experiments.objects import example_traversals
-        from rankorder.traversal import params_of
-
-        return {"examples": example_traversals(params_of(net).n_classes)}
+def target_options(target: str, net) -> dict:
+    """What a target needs beyond the network, for a traversal network: a SpiNNaker bundle's example trials
+    (the paper's objects), a Loihi 2 bundle's training phases."""
+    if dict(net.metadata).get("builder") != "traversal_network":
+        return {}
+    if target == "spinnaker":
+        return {"examples": spinnaker_examples(net)}
+    if target == "loihi2":
+        return {"training": loihi2_training(net)}
     return {}
+
+
+def spinnaker_examples(net) -> tuple:
+    """A traversal network's example trials for its SpiNNaker bundle: (stimulus, steps, labels) of the paper's
+    objects, one noise-free and ``NOISY_TRIALS`` noisy traversals per class."""
+    from rankorder.experiments.objects import example_traversals
+    from rankorder.traversal import params_of, test_stimulus
+
+    features, labels = example_traversals(params_of(net).n_classes)
+    stim, steps = test_stimulus(net, features)
+    return stim, steps, labels
+
+
+def loihi2_training(net) -> list[dict]:
+    """A traversal network's training phases for its Loihi 2 bundle: each class's teacher biases, in class order."""
+    from rankorder.traversal import params_of, teacher_bias
+
+    return [teacher_bias(net, c) for c in range(params_of(net).n_classes)]
 
 
 def register(app: typer.Typer, experiment_app: typer.Typer) -> None:

@@ -61,7 +61,7 @@ def example_traversals(n_classes: int, sigma: float = NOISE_SIGMA, noisy_trials:
     """One noise-free traversal per class of TRAVERSAL_OBJECTS, then ``noisy_trials`` noisy ones per class.
 
     Returns (features (N, contacts, features), one label per traversal): the example trials of a
-    deployment bundle (``rankorder.deploy.spinnaker.export(..., examples=...)``).
+    deployment bundle (``rankorder.commands.export.spinnaker_examples``).
     """
     objs = TRAVERSAL_OBJECTS[:n_classes]
     x = np.stack([o.features() for o in objs])

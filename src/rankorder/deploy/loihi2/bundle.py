@@ -30,7 +30,6 @@ from rankorder.fixed_point import formats
 from rankorder.fixed_point.quantise import quantise
 from rankorder.io import atomic_write, write_json
 from rankorder.model import Network
-from rankorder.traversal import params_of, teacher_bias
 
 IMPORT_LINE = "from rankorder.deploy.loihi2.schema import BundleError, check, read"
 BODY_MARK = "# --- load_bundle.py holds this file from here on ---\n"
@@ -71,25 +70,27 @@ def unenforced_w_max(network: Network, q) -> str | None:
     return None
 
 
-def training_schedule(network: Network, q) -> dict | None:
-    """The traversal network's training (``rankorder.experiments.network.train_and_test``): one phase per class,
-    its teacher biases (``teacher_bias``: its teach relays on, the other classes' detectors silenced, flush off),
-    run in class order; None for a network without one."""
-    try:
-        classes = params_of(network).n_classes
-    except RankorderError:
+def training_schedule(network: Network, q, training: list[dict] | None) -> dict | None:
+    """The training (``rankorder.experiments.network.train_and_test``): one phase per class, run in class order,
+    ``training[c]`` its run-time biases, population -> per-neuron bias (a traversal network's
+    ``rankorder.traversal.teacher_bias``: its teach relays on, the other classes' detectors silenced, flush off);
+    None without one. A traversal network (its metadata's builder) needs it."""
+    if training is None:
+        if dict(network.metadata).get("builder") == "traversal_network":
+            raise RankorderError("loihi2 bundle: a traversal network needs its training phases, training=[its "
+                                 "teacher biases per class] (rankorder.traversal.teacher_bias)")
         return None
     phases = []
-    for c in range(classes):
+    for c, biases in enumerate(training):
         bias = {}
-        for name, b in teacher_bias(network, c).items():
+        for name, b in biases.items():
             mant, exp = q.bias_to_lava(name, np.broadcast_to(b, (network.population(name).size,)))
             bias[name] = {"bias_mant": mant.tolist(), "bias_exp": exp.tolist()}
         phases.append({"name": f"class {c}", "bias": bias})
-    return {"phases": phases, "order": list(range(classes))}
+    return {"phases": phases, "order": list(range(len(phases)))}
 
 
-def manifest(network: Network, source=None, q=None) -> dict:
+def manifest(network: Network, source=None, q=None, training: list[dict] | None = None) -> dict:
     net = network
     reason = S.refusal(net, "fixed")
     if reason:
@@ -109,11 +110,11 @@ def manifest(network: Network, source=None, q=None) -> dict:
                                "w_min": pr.plasticity.w_min, "w_max": pr.plasticity.w_max} for pr in net.plastic_projections},
             "readout": None if net.readout is None else {"population": net.readout.population,
                                                          "rule": net.readout.rule, "tie": net.readout.tie},
-            "training": training_schedule(net, q),
+            "training": training_schedule(net, q, training),
             "quantisation_errors": q.errors}
 
 
-def export(network: Network, out, source=None) -> Path:
+def export(network: Network, out, source=None, training: list[dict] | None = None) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RankorderError(f"--out {str(out)!r} exists and is not a directory")
@@ -122,7 +123,7 @@ def export(network: Network, out, source=None) -> Path:
         raise RankorderError(f"loihi2 bundle: {reason}")
     q = quantise(network)
     report = check(network, q=q)
-    m = manifest(network, source, q)
+    m = manifest(network, source, q, training)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "resources.json", report)
     for name, source_of in WRITTEN.items():

@@ -6,7 +6,7 @@ Writes to OUT/:
   ``data/network.json`` (IF_curr_exp parameters and from-list connections, translated by the PyNN
   backend's one table, rankorder.backends.pynn.translation, checked against sPyNNaker's ranges,
   limits.SPYNNAKER_RANGES; a ``.tail`` twin ends each one-step synaptic pulse, pulse_tail),
-  ``data/stimulus.json`` (example trials: for a traversal network, the example traversals passed
+  ``data/stimulus.json`` (example trials: for a traversal network, the example trials passed
   in; and the NumPy reference's decisions on them);
 - ``mapping.json`` and ``mapping.md``: sPyNNaker's own mapping of the network on a
   virtual SpiNNaker 1 board (placements, routing tables, per-core SDRAM), run
@@ -39,7 +39,6 @@ from rankorder.deploy.spinnaker.voltage_scale import voltage_scales
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network, SpikeInput
 from rankorder.model.stimulus import default_raster
-from rankorder.traversal import params_of, test_stimulus
 
 SCRIPT = "run_spinnaker.py"
 T0 = 2  # an input spike at step k is emitted at (k + T0) dt, as in the PyNN backend
@@ -131,23 +130,19 @@ def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
 def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
     """Example trials and the reference's decisions on them.
 
-    A traversal network: ``examples`` = (features (N, contacts, features), N labels), the traversals to
-    run (``rankorder.experiments.objects.example_traversals`` gives the paper's objects, noise-free and
-    noisy). Otherwise the inputs' own spikes. ``reference_decisions``: the NumPy reference's decisions
-    (a network with a readout).
+    ``examples`` = (stimulus, steps, labels): the trials' input rasters, input -> (N, steps, size) bool, and one
+    label per trial (for a traversal network, which needs them: ``rankorder.traversal.test_stimulus`` of
+    ``rankorder.experiments.objects.example_traversals``, the paper's objects, noise-free and noisy). Without
+    them, the inputs' own spikes. ``reference_decisions``: the NumPy reference's decisions (a network with a
+    readout).
     """
     dt = net.dt * 1e3
-    meta = dict(net.metadata)
-    if meta.get("builder") == "traversal_network":
-        p = params_of(net)
-        if examples is None:
-            raise RankorderError("spinnaker export: a traversal network needs example traversals, "
-                                 "examples=(features, labels) (rankorder.experiments.objects.example_traversals)")
-        x, labels = np.asarray(examples[0], dtype=float), list(examples[1])
-        if x.ndim != 3 or x.shape[1:] != (p.contacts, p.n_features) or len(labels) != len(x):
-            raise RankorderError(f"spinnaker export: example traversals have shape {x.shape} with {len(labels)} "
-                                 f"labels, the network needs (N, {p.contacts}, {p.n_features}) and N labels")
-        stim, steps = test_stimulus(net, x)
+    if examples is not None:
+        stim, steps, labels = _example_trials(net, examples)
+    elif dict(net.metadata).get("builder") == "traversal_network":
+        raise RankorderError("spinnaker export: a traversal network needs example trials, examples=(stimulus, "
+                             "steps, labels) (rankorder.traversal.test_stimulus of "
+                             "rankorder.experiments.objects.example_traversals)")
     else:
         steps = 1
         for i in net.inputs:
@@ -168,6 +163,24 @@ def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
 
         out["reference_decisions"] = REFERENCE.compile(net).run(steps, stim).decisions().tolist()
     return out
+
+
+def _example_trials(net: Network, examples: tuple) -> tuple[dict, int, list]:
+    """``examples`` checked against the network's inputs: (stimulus, steps, labels), one line naming what is off."""
+    try:
+        stim, steps, labels = examples
+    except (TypeError, ValueError):
+        raise RankorderError("spinnaker export: examples must be (stimulus, steps, labels)") from None
+    steps, labels, sizes = int(steps), list(labels), {i.name: i.size for i in net.inputs}
+    stim = {name: np.asarray(r, dtype=bool) for name, r in dict(stim).items()}
+    for name, r in stim.items():
+        if name not in sizes:
+            raise RankorderError(f"spinnaker export: example stimulus {name!r} is not an input of the network "
+                                 f"(inputs: {', '.join(sizes)})")
+        if r.shape != (len(labels), steps, sizes[name]):
+            raise RankorderError(f"spinnaker export: example stimulus {name!r} has shape {r.shape}, the network "
+                                 f"needs ({len(labels)} trials, {steps} steps, {sizes[name]} neurons)")
+    return stim, steps, labels
 
 
 #: the line of script.py that the export replaces by the limits and the schema's code
@@ -197,8 +210,9 @@ def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict
     weight resolution per post population and receptor and the current / alpha bounds (alpha_bound.alpha_bounds)."""
     data = network_data(net)
     resolution = limits.check_spynnaker_ranges(data)
+    stimulus = example_stimulus(net, examples)  # refused before anything is written
     io.write_json(out / "data" / "network.json", data)
-    io.write_json(out / "data" / "stimulus.json", example_stimulus(net, examples))
+    io.write_json(out / "data" / "stimulus.json", stimulus)
     io.write_text(out / SCRIPT, script_text())
     return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": alpha_bounds(data)}
 
