@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
+from rankorder.strict_json import strict_json
+
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
     """Call ``write(tmp_path)`` then rename the temp file onto ``path``.
@@ -88,32 +90,12 @@ def read_text(path: str | os.PathLike, what: str) -> str:
 
 
 def parse_json(text: str, what: str) -> Any:
-    """Strict JSON: no NaN/Infinity, no duplicate keys, no integer longer than :data:`MAX_INT_DIGITS`
-    digits, no nesting deeper than Python's recursion limit; each refusal is one line naming ``what``."""
+    """Strict JSON (rankorder.strict_json): no NaN/Infinity, no duplicate keys, no integer longer than
+    :data:`MAX_INT_DIGITS` digits, no nesting deeper than Python's recursion limit; each refusal is one line
+    naming ``what``."""
     from rankorder.errors import RankorderError
 
-    def integer(s: str) -> int:
-        if len(s.lstrip("-")) > MAX_INT_DIGITS:
-            raise RankorderError(f"{what}: an integer of {len(s.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
-        return int(s)
-
-    def constant(s: str) -> Any:
-        raise RankorderError(f"{what}: {s} is not a JSON number (numbers must be finite)")
-
-    def pairs(items: list) -> dict:
-        d: dict = {}
-        for k, v in items:
-            if k in d:
-                raise RankorderError(f"{what}: the field {k!r} appears twice in one object")
-            d[k] = v
-        return d
-
-    try:
-        return json.loads(text, parse_int=integer, parse_constant=constant, object_pairs_hook=pairs)
-    except json.JSONDecodeError as e:
-        raise RankorderError(f"{what} is not valid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
-    except RecursionError:
-        raise RankorderError(f"{what}: nested too deeply") from None
+    return strict_json(text, what, RankorderError, MAX_INT_DIGITS)
 
 
 #: bytes of Python objects per byte of JSON text, at most (tracemalloc peak: 4.7 for a list of floats,

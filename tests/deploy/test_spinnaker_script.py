@@ -392,7 +392,7 @@ def test_each_rule_at_its_boundary(bundle, name, change, said):
 
 def test_nesting_and_size_are_bounded_before_parsing(bundle, monkeypatch):
     f = bundle / "data" / "network.json"
-    assert schema.nesting('{"a": ["[[[", {"b": [1]}]}') == 4  # brackets inside strings do not count
+    assert schema.json_nesting('{"a": ["[[[", {"b": [1]}]}') == 4  # brackets inside strings do not count
     f.write_text("[" * 8 + "]" * 8)
     assert _said(bundle, "stimulus", lambda d: None) == "data/network.json: must be an object, got a list"
     f.write_text("[" * 9 + "]" * 9)

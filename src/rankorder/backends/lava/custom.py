@@ -18,7 +18,7 @@ from typing import Mapping
 import numpy as np
 
 from rankorder.backends.base import Compiled, checked_weights, spikes_from_raster
-from rankorder.backends.lava.graph import Workers
+from rankorder.backends.lava.workers import Workers
 from rankorder.errors import RankorderError
 from rankorder.model import Network
 

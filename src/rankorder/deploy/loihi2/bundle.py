@@ -8,7 +8,8 @@
 ``OUT/resources.json``     neurons, synapses and synaptic memory per core against Loihi 2's limits;
 ``OUT/load_bundle.py``     checks the bundle and runs it (``rankorder/deploy/loihi2/loader.py``, with Loihi 2's
                            number formats, ``formats.FIELDS``, written into it: ``loader_source``);
-``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``).
+``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``, with ``workers.py`` written into
+                           it: ``graph_source``).
 
 No pickle is written: the manifest is plain JSON. ``rankorder check OUT`` (``checking.py``) checks a bundle with
 rankorder's own code and limits.
@@ -21,7 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rankorder import strict_json
 from rankorder.backends.lava import spec as S
+from rankorder.deploy import standalone
 from rankorder.deploy.loihi2 import loader, schema
 from rankorder.deploy.loihi2.limits import check
 from rankorder.deploy.loihi2.schema import FILES, FORMAT, VERSION
@@ -34,12 +37,13 @@ from rankorder.model import Network
 IMPORT_LINE = "from rankorder.deploy.loihi2.schema import BundleError, check, read"
 BODY_MARK = "# --- load_bundle.py holds this file from here on ---\n"
 FIELDS_LINE = "\nfrom rankorder.fixed_point.formats import FIELDS\n"
+STRICT_JSON_LINE = "from rankorder.strict_json import json_nesting, strict_json\n"
 
 
 def loader_source() -> bytes:
     """``load_bundle.py``: the loader with the check (``schema.py`` from its marker line on) in place of its import,
-    and rankorder's format table (``formats.FIELDS``) in place of the check's import of it: one file, needing no
-    other."""
+    and rankorder's format table (``formats.FIELDS``) and strict JSON reader (``rankorder.strict_json``) in place
+    of the check's imports of them: one file, needing no other."""
     text = Path(loader.__file__).read_text(encoding="utf-8")
     body = Path(schema.__file__).read_text(encoding="utf-8").split(BODY_MARK)
     lines = [line for line in text.splitlines(keepends=True) if line.startswith(IMPORT_LINE)]
@@ -48,11 +52,20 @@ def loader_source() -> bytes:
                              "FIELDS once")
     table = "".join(f"    {k!r}: {tuple(v)!r},\n" for k, v in formats.FIELDS.items())
     check = body[1].replace(FIELDS_LINE, f"\nFIELDS = {{\n{table}}}\n")
+    check = standalone.inline(check, STRICT_JSON_LINE, Path(strict_json.__file__))
     return text.replace(lines[0], check).encode("utf-8")
 
 
+#: graph.py's import of workers.py, which lava_graph.py holds in its place
+WORKERS_LINE = "from rankorder.backends.lava.workers import Workers\n"
+
+
 def graph_source() -> bytes:
-    return Path(S.__file__).with_name("graph.py").read_bytes()
+    """``lava_graph.py``: the graph builder (graph.py) with the code of Lava's worker handling (workers.py) in place
+    of its import of it: one file, needing numpy and lava-nc only."""
+    here = Path(S.__file__).parent
+    text = (here / "graph.py").read_text(encoding="utf-8")
+    return standalone.inline(text, WORKERS_LINE, here / "workers.py").encode("utf-8")
 
 
 WRITTEN = {"load_bundle.py": loader_source, "lava_graph.py": graph_source}

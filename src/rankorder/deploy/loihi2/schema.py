@@ -11,11 +11,12 @@ from __future__ import annotations
 # --- load_bundle.py holds this file from here on ---
 import errno
 import hashlib
-import json
 import os
 import re
 import stat
 from pathlib import Path
+
+from rankorder.strict_json import json_nesting, strict_json
 
 FORMAT = "rankorder/loihi2-bundle"
 VERSION = 4
@@ -61,32 +62,11 @@ def _no_links(bundle: Path) -> None:
             raise BundleError(f"{e.name}: a symbolic link; every file of a bundle must be a regular file in it")
 
 
-def _refuse(what):
-    def f(s):
-        raise BundleError(f"manifest.json: {what(s)}")
-    return f
-
-
-def _pairs(pairs):
-    out = {}
-    for k, v in pairs:
-        if k in out:
-            raise BundleError(f"manifest.json: field {k!r} given twice in one object")
-        out[k] = v
-    return out
-
-
-def _int(s: str) -> int:
-    if len(s.lstrip("-")) > MAX_DIGITS:
-        raise BundleError(f"manifest.json: an integer of {len(s)} digits (at most {MAX_DIGITS})")
-    return int(s)
-
-
-def _float(s: str) -> float:
-    x = float(s)
-    if x != x or x in (float("inf"), float("-inf")):
-        raise BundleError(f"manifest.json: {s} is not a finite number")
-    return x
+#: the strict JSON reader's words for the bundle's files
+WORDS = {"digits": "{where}: an integer of {length} digits (at most {limit})",
+         "infinite": "{where}: {text} is not a finite number", "constant": "{where}: {text} is not a finite number",
+         "duplicate": "{where}: field {key!r} given twice in one object", "invalid": "{where}: not JSON ({error})",
+         "deep": "{where}: not JSON ({error})"}
 
 
 def parse(data: bytes, name: str = "manifest.json"):
@@ -95,20 +75,9 @@ def parse(data: bytes, name: str = "manifest.json"):
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise BundleError(f"{name}: not UTF-8 (byte {e.start})") from None
-    brackets = re.sub(r"[^\[\]{}]", "", re.sub(r'"[^"\\]*(?:\\.[^"\\]*)*"', "", text))
-    depth = peak = 0
-    for c in brackets:
-        depth += 1 if c in "[{" else -1
-        peak = max(peak, depth)
-        if peak > MAX_DEPTH:
-            raise BundleError(f"{name}: nested deeper than {MAX_DEPTH} levels")
-    try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_int=_int, parse_float=_float,
-                          parse_constant=_refuse(lambda s: f"{s} is not a finite number"))
-    except BundleError as e:
-        raise BundleError(str(e).replace("manifest.json", name, 1)) from None
-    except (ValueError, RecursionError) as e:
-        raise BundleError(f"{name}: not JSON ({e})") from None
+    if json_nesting(text) > MAX_DEPTH:
+        raise BundleError(f"{name}: nested deeper than {MAX_DEPTH} levels")
+    return strict_json(text, name, BundleError, MAX_DIGITS, WORDS)
 
 
 # The schema: a dict is an object with exactly these fields; [s] a list of s; ("map", s) names -> s;

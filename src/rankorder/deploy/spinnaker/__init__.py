@@ -18,7 +18,6 @@ Writes to OUT/:
 
 from __future__ import annotations
 
-import ast
 import importlib.util
 import os
 import pprint
@@ -30,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder import io
+from rankorder import io, strict_json
 from rankorder.backends.pynn import translation as tr
+from rankorder.deploy import standalone
 from rankorder.deploy.spinnaker import limits, reports, schema
 from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds
 from rankorder.deploy.spinnaker.packing import spinnaker2_estimate
@@ -185,18 +185,18 @@ def _example_trials(net: Network, examples: tuple) -> tuple[dict, int, list]:
 
 #: the line of script.py that the export replaces by the limits and the schema's code
 SCHEMA_MARK = "#@SCHEMA@\n"
+#: schema.py's import of the strict JSON reader, whose code the script holds in its place
+STRICT_JSON_LINE = "from rankorder.strict_json import RANKORDER_WORDS, json_nesting, strict_json\n"
 
 
 def script_text() -> str:
     """The bundle's run_spinnaker.py: script.py with, at its mark, ``LIMITS`` (sPyNNaker's ranges,
-    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring), so the script checks its data
-    with the same schema as rankorder's check_bundle, and stands alone."""
+    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring, with rankorder.strict_json's code
+    in place of its import), so the script checks its data with the same schema as rankorder's check_bundle, and
+    stands alone."""
     here = Path(__file__).parent
     text = (here / "script.py").read_text(encoding="utf-8")
-    code = (here / "schema.py").read_text(encoding="utf-8")
-    tree = ast.parse(code)
-    start = tree.body[0].end_lineno if ast.get_docstring(tree) is not None else 0
-    code = "".join(code.splitlines(keepends=True)[start:]).strip("\n")
+    code = standalone.inline(standalone.code_of(here / "schema.py"), STRICT_JSON_LINE, Path(strict_json.__file__))
     if text.count(SCHEMA_MARK) != 1:
         raise AssertionError(f"script.py must hold the line {SCHEMA_MARK.strip()!r} once")
     block = (f"# ---- written by rankorder's export: sPyNNaker's ranges (rankorder/deploy/spinnaker/limits.py) ----\n"

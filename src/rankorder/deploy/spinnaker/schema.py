@@ -7,11 +7,11 @@ the standard library only and never runs anything it reads. Every refusal is one
 message names the file, the field and the value (docs/reliability.md, docs/deploy.md).
 """
 
-import json
 import math
 import os
-import re
 import stat
+
+from rankorder.strict_json import RANKORDER_WORDS, json_nesting, strict_json
 
 #: the bundle's data files, relative to the bundle
 NETWORK_FILE = "data/network.json"
@@ -39,6 +39,8 @@ POSITIVE = ("cm", "tau_m", "tau_syn_E", "tau_syn_I")
 DT_MS = (0.001, 100.0)
 #: a whole number of steps is within this of an integer
 WHOLE = 1e-6
+#: the strict JSON reader's words for the data files
+DATA_WORDS = {**RANKORDER_WORDS, "invalid": "{where}: not valid JSON: {msg} at line {line} column {column}"}
 
 
 class DataError(Exception):
@@ -98,22 +100,6 @@ def limits_block(limits):
 
 # ---- reading ---------------------------------------------------------------------------------------------------
 
-_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
-_BRACKET = re.compile(r"[\[\]{}]")
-
-
-def nesting(text):
-    """The deepest nesting of objects and lists in JSON ``text`` (brackets inside strings do not count)."""
-    depth = top = 0
-    for b in _BRACKET.findall(_STRING.sub("", text)):
-        if b in "[{":
-            depth += 1
-            top = max(top, depth)
-        else:
-            depth -= 1
-    return top
-
-
 def bundle_file(root, rel):
     """``root/rel`` as a regular file inside the bundle ``root``: no part of it a symlink."""
     path = root
@@ -146,30 +132,10 @@ def read_data(root, rel):
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise DataError(f"{rel}: not UTF-8 (byte 0x{data[e.start]:02x} at offset {e.start})") from None
-    depth = nesting(text)
+    depth = json_nesting(text)
     if depth > MAX_DEPTH:
         raise DataError(f"{rel}: nested {depth} levels deep, at most {MAX_DEPTH}")
-
-    def integer(s):
-        if len(s.lstrip("-")) > MAX_INT_DIGITS:
-            raise DataError(f"{rel}: an integer of {len(s.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
-        return int(s)
-
-    def constant(s):
-        raise DataError(f"{rel}: {s} is not a JSON number (numbers must be finite)")
-
-    def pairs(items):
-        d = {}
-        for k, v in items:
-            if k in d:
-                raise DataError(f"{rel}: the field {k!r} appears twice in one object")
-            d[k] = v
-        return d
-
-    try:
-        return json.loads(text, parse_int=integer, parse_constant=constant, object_pairs_hook=pairs), size
-    except json.JSONDecodeError as e:
-        raise DataError(f"{rel}: not valid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
+    return strict_json(text, rel, DataError, MAX_INT_DIGITS, DATA_WORDS), size
 
 
 # ---- the schema's walker ---------------------------------------------------------------------------------------
@@ -366,7 +332,7 @@ def check_alpha(net, limits, rel=NETWORK_FILE):
     neuron's incoming synapses times tau_syn / dt (each synapse delivers once per step at most; sPyNNaker's
     exponential synapse adds w (tau_syn / dt)(1 - decay) and decays by decay each step), plus i_offset; V before
     a step lies between min(alpha, v_reset, 0) and max(v_thresh, v_reset, 0). The bound rankorder's export checks
-    (limits.alpha_bounds)."""
+    (alpha_bound.alpha_bounds)."""
     top, dt = limits["max_abs_parameter"], net["dt_ms"]
     summed = {}
     for pr in net["projections"]:
