@@ -185,18 +185,22 @@ def _example_trials(net: Network, examples: tuple) -> tuple[dict, int, list]:
 
 #: the line of script.py that the export replaces by the limits and the schema's code
 SCHEMA_MARK = "#@SCHEMA@\n"
-#: schema.py's import of the strict JSON reader, whose code the script holds in its place
+#: schema.py's imports of its schema language (conform.py) and of the strict JSON reader, whose code the script
+#: holds in their place
+CONFORM_LINE = "from rankorder.deploy.spinnaker.conform import DataError, conform, show\n"
 STRICT_JSON_LINE = "from rankorder.strict_json import RANKORDER_WORDS, json_nesting, strict_json\n"
 
 
 def script_text() -> str:
     """The bundle's run_spinnaker.py: script.py with, at its mark, ``LIMITS`` (sPyNNaker's ranges,
-    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring, with rankorder.strict_json's code
-    in place of its import), so the script checks its data with the same schema as rankorder's check_bundle, and
-    stands alone."""
+    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring, with conform.py's and
+    rankorder.strict_json's code in place of its imports of them), so the script checks its data with the same
+    schema as rankorder's check_bundle, and stands alone."""
     here = Path(__file__).parent
     text = (here / "script.py").read_text(encoding="utf-8")
-    code = standalone.inline(standalone.code_of(here / "schema.py"), STRICT_JSON_LINE, Path(strict_json.__file__))
+    code = standalone.code_of(here / "schema.py")
+    code = standalone.inline(code, CONFORM_LINE, here / "conform.py")
+    code = standalone.inline(code, STRICT_JSON_LINE, Path(strict_json.__file__))
     if text.count(SCHEMA_MARK) != 1:
         raise AssertionError(f"script.py must hold the line {SCHEMA_MARK.strip()!r} once")
     block = (f"# ---- written by rankorder's export: sPyNNaker's ranges (rankorder/deploy/spinnaker/limits.py) ----\n"

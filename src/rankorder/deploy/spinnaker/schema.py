@@ -1,8 +1,9 @@
 """The SpiNNaker bundle's data files: their schema, the checks against sPyNNaker's ranges, and a run's cost.
 
 Written once, used twice: rankorder's export copies this file's code (everything below this docstring) into
-the bundle's ``run_spinnaker.py``, after ``LIMITS = {...}`` (limits.SPYNNAKER_RANGES), so the script checks its
-data/ with no rankorder installed; ``checking.check_bundle`` calls the same functions from rankorder. It uses
+the bundle's ``run_spinnaker.py``, after ``LIMITS = {...}`` (limits.SPYNNAKER_RANGES), with the code of its schema
+language (conform.py) and of the strict JSON reader (rankorder/strict_json.py) in place of their imports, so the
+script checks its data/ with no rankorder installed; ``checking.check_bundle`` calls the same functions from rankorder. It uses
 the standard library only and never runs anything it reads. Every refusal is one :class:`DataError` whose
 message names the file, the field and the value (docs/reliability.md, docs/deploy.md).
 """
@@ -11,6 +12,7 @@ import math
 import os
 import stat
 
+from rankorder.deploy.spinnaker.conform import DataError, conform, show
 from rankorder.strict_json import RANKORDER_WORDS, json_nesting, strict_json
 
 #: the bundle's data files, relative to the bundle
@@ -43,16 +45,8 @@ WHOLE = 1e-6
 DATA_WORDS = {**RANKORDER_WORDS, "invalid": "{where}: not valid JSON: {msg} at line {line} column {column}"}
 
 
-class DataError(Exception):
-    """A data file of the bundle is malformed or outside the limits: the message is one line."""
-
-
 # ---- the schema, as data ---------------------------------------------------------------------------------------
-# A spec is a tuple: ("obj", {field: spec}, optional fields) | ("map", value spec) (any names) | ("list", item
-# spec) | ("row", (spec, ...), names) (a list of exactly these) | ("int", lo, hi) | ("num", lo, hi, open) (a finite
-# number, open: the bounds themselves excluded) | ("str", choices or None) | ("const", value) | ("null",) |
-# ("either", (spec, ...)) | ("numbers", lo, hi, open) (a number, or a list of them: one per neuron).
-# A bound that is a string names a LIMITS entry ("-name": its negative).
+# A spec is a tuple of conform.py's language.
 
 _NAME = ("str", None)
 _PARAM = ("numbers", "-max_abs_parameter", "max_abs_parameter", True)
@@ -138,116 +132,6 @@ def read_data(root, rel):
     return strict_json(text, rel, DataError, MAX_INT_DIGITS, DATA_WORDS), size
 
 
-# ---- the schema's walker ---------------------------------------------------------------------------------------
-
-def _show(v):
-    text = repr(v)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _kind(v):
-    names = {dict: "an object", list: "a list", str: "a string", bool: "a boolean", type(None): "null",
-             int: "an integer", float: "a number"}
-    return names.get(type(v), type(v).__name__)
-
-
-def _bound(b, limits):
-    if isinstance(b, str):
-        return -limits[b[1:]] if b.startswith("-") else limits[b]
-    return b
-
-
-def _is_number(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _number(v, where, lo, hi, is_open, what="a number"):
-    if not _is_number(v):
-        raise DataError(f"{where} = {_show(v)}: must be {what}")
-    f = float(v) if abs(v) < 1e300 else math.inf
-    if not (math.isfinite(f) and (lo < f < hi if is_open else lo <= f <= hi)):
-        raise DataError(f"{where} = {_show(v)}: must be a finite number in {'(' if is_open else '['}{lo:g}, {hi:g}"
-                        f"{')' if is_open else ']'}")
-
-
-def _at(where, key):
-    return f"{where}.{key}" if where else str(key)
-
-
-def _lead(where):
-    return f"{where}: " if where else ""
-
-
-def conform(v, spec, where, limits):
-    """Refuse ``v`` (the field ``where``, "" at the top) unless it has the shape and ranges of ``spec``."""
-    kind = spec[0]
-    if kind == "obj":
-        if not isinstance(v, dict):
-            raise DataError(f"{_lead(where)}must be an object, got {_kind(v)}")
-        fields, optional = spec[1], spec[2]
-        for k in v:
-            if k not in fields:
-                raise DataError(f"{_lead(where)}unknown field {_show(k)} (known: {', '.join(fields)})")
-        for k, s in fields.items():
-            if k in v:
-                conform(v[k], s, _at(where, k), limits)
-            elif k not in optional:
-                raise DataError(f"{_lead(where)}missing field {k!r}")
-    elif kind == "map":
-        if not isinstance(v, dict):
-            raise DataError(f"{_lead(where)}must be an object, got {_kind(v)}")
-        for k, x in v.items():
-            conform(x, spec[1], _at(where, k), limits)
-    elif kind == "list":
-        if not isinstance(v, list):
-            raise DataError(f"{_lead(where)}must be a list, got {_kind(v)}")
-        for i, x in enumerate(v):
-            conform(x, spec[1], f"{where}[{i}]", limits)
-    elif kind == "row":
-        if not isinstance(v, list) or len(v) != len(spec[1]):
-            got = f"{len(v)} items" if isinstance(v, list) else _kind(v)
-            raise DataError(f"{where} = {_show(v)}: must be a list of {len(spec[1])} ({', '.join(spec[2])}), "
-                            f"got {got}")
-        for i, (x, s) in enumerate(zip(v, spec[1])):
-            conform(x, s, f"{where}[{i}] ({spec[2][i]})", limits)
-    elif kind == "int":
-        lo, hi = _bound(spec[1], limits), _bound(spec[2], limits)
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise DataError(f"{where} = {_show(v)}: must be an integer")
-        if not lo <= v <= hi:
-            raise DataError(f"{where} = {_show(v)}: must be an integer in {lo}..{hi}")
-    elif kind == "num":
-        _number(v, where, _bound(spec[1], limits), _bound(spec[2], limits), spec[3])
-    elif kind == "numbers":
-        lo, hi = _bound(spec[1], limits), _bound(spec[2], limits)
-        if isinstance(v, list):
-            for i, x in enumerate(v):
-                _number(x, f"{where}[{i}]", lo, hi, spec[3])
-        else:
-            _number(v, where, lo, hi, spec[3], "a number or a list of numbers")
-    elif kind == "str":
-        if not isinstance(v, str):
-            raise DataError(f"{where} = {_show(v)}: must be a string")
-        if spec[1] is not None and v not in spec[1]:
-            raise DataError(f"{where} = {_show(v)}: must be one of {', '.join(map(repr, spec[1]))}")
-    elif kind == "const":
-        if v != spec[1] or type(v) is not type(spec[1]):
-            raise DataError(f"{where} = {_show(v)}: must be {spec[1]!r}")
-    elif kind == "null":
-        if v is not None:
-            raise DataError(f"{where} = {_show(v)}: must be null")
-    elif kind == "either":
-        for s in spec[1]:
-            try:
-                conform(v, s, where, limits)
-                return
-            except DataError:
-                pass
-        conform(v, spec[1][-1], where, limits)  # the last choice says why
-    else:
-        raise AssertionError(kind)
-
-
 # ---- what the schema cannot say: names, indices, delays, spike times ------------------------------------------
 
 def _names(known):
@@ -257,7 +141,7 @@ def _names(known):
 
 def _ref(name, known, where, what):
     if name not in known:
-        raise DataError(f"{where} = {_show(name)}: no such {what} (known: {_names(known)})")
+        raise DataError(f"{where} = {show(name)}: no such {what} (known: {_names(known)})")
 
 
 def _steps(x, dt):
@@ -281,14 +165,14 @@ def check_network(net, limits, rel=NETWORK_FILE):
     block = net["limits"]
     for k in set(block) | set(expected):
         if block.get(k) != expected.get(k):
-            raise DataError(f"{rel}: limits.{k} = {_show(block.get(k))}, but the script's own limit is "
-                            f"{_show(expected.get(k))} (the limits block is informative: sPyNNaker's ranges are "
+            raise DataError(f"{rel}: limits.{k} = {show(block.get(k))}, but the script's own limit is "
+                            f"{show(expected.get(k))} (the limits block is informative: sPyNNaker's ranges are "
                             f"the script's constants)")
     sizes, pops = {}, {}
     for group in ("populations", "inputs"):
         for i, p in enumerate(net[group]):
             if p["name"] in sizes:
-                raise DataError(f"{rel}: {group}[{i}].name = {_show(p['name'])}: a second population of that name")
+                raise DataError(f"{rel}: {group}[{i}].name = {show(p['name'])}: a second population of that name")
             sizes[p["name"]] = p["size"]
             if group == "populations":
                 pops[p["name"]] = p["size"]
@@ -300,7 +184,7 @@ def check_network(net, limits, rel=NETWORK_FILE):
     dt, names = net["dt_ms"], [pr["name"] for pr in net["projections"]]
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
-        raise DataError(f"{rel}: projections: two projections named {_show(dup)}")
+        raise DataError(f"{rel}: projections: two projections named {show(dup)}")
     for i, pr in enumerate(net["projections"]):
         at = f"{rel}: projections[{i}]"
         _ref(pr["pre"], sizes, f"{at}.pre", "population or input")
@@ -317,7 +201,7 @@ def check_network(net, limits, rel=NETWORK_FILE):
                                 f"{pr['name']!r}: {pr['post']!r} has {n_post} neurons)")
             s = _steps(d, dt)
             if s is None or not 1 <= s <= limits["max_delay_steps"]:
-                raise DataError(f"{at}.connections[{k}][3] (delay ms) = {_show(d)}: not 1..{limits['max_delay_steps']}"
+                raise DataError(f"{at}.connections[{k}][3] (delay ms) = {show(d)}: not 1..{limits['max_delay_steps']}"
                                 f" whole steps of {dt:g} ms (projection {pr['name']!r}, {a} -> {b})")
     for i, r in enumerate(net["resets"]):
         _ref(r["population"], pops, f"{rel}: resets[{i}].population", "population")
@@ -378,7 +262,7 @@ def check_stimulus(stim, net, limits, rel=STIMULUS_FILE):
                 for k, t in enumerate(train):
                     s = _steps(t, dt)
                     if s is None or not first <= s < end or (last is not None and s <= last):
-                        raise DataError(f"{at}[{n}][{k}] = {_show(t)}: spike times must be strictly increasing "
+                        raise DataError(f"{at}[{n}][{k}] = {show(t)}: spike times must be strictly increasing "
                                         f"whole steps of {dt:g} ms, {first * dt:g} to {(end - 1) * dt:g} ms "
                                         f"(steps {first}..{end - 1})")
                     last = s
