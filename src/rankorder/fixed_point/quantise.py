@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rankorder.fixed_point import formats as F
+from rankorder.fixed_point import formats
 from rankorder.errors import RankorderError
 from rankorder.model import Network
 
@@ -113,10 +113,11 @@ class _Proj:
 def _bias(b: np.ndarray, scale: float, what: str) -> tuple[np.ndarray, np.ndarray]:
     x = b * scale
     exp = np.zeros(x.shape, dtype=np.int64)
-    for e in range(F.BIAS_EXP_MAX + 1):
-        exp = np.where(np.abs(np.rint(x / 2.0 ** exp)) > F.MAX_BIAS_MANT, e + 1, exp) if e < F.BIAS_EXP_MAX else exp
+    for e in range(formats.BIAS_EXP_MAX + 1):
+        if e < formats.BIAS_EXP_MAX:
+            exp = np.where(np.abs(np.rint(x / 2.0 ** exp)) > formats.MAX_BIAS_MANT, e + 1, exp)
     mant = np.rint(x / 2.0 ** exp).astype(np.int64)
-    if np.any(np.abs(mant) > F.MAX_BIAS_MANT):
+    if np.any(np.abs(mant) > formats.MAX_BIAS_MANT):
         bad = float(b.flat[int(np.argmax(np.abs(mant)))])
         raise RankorderError(f"{what} {bad!r} exceeds Loihi 2's bias range (13-bit mantissa << 7) at scale {scale}")
     return mant, exp
@@ -141,7 +142,7 @@ def _learning_constant(a_mant: float) -> tuple[int, int, int, float]:
     best = None
     for k in range(-7, 8):
         for m in range(1, 8):
-            imp = int(np.clip(round(a_mant / (m * 2.0 ** k)), 1, F.MAX_TRACE))
+            imp = int(np.clip(round(a_mant / (m * 2.0 ** k)), 1, formats.MAX_TRACE))
             eff = m * 2.0 ** k * imp
             key = (abs(eff - a_mant) / a_mant, -imp)
             if best is None or key < best[0]:
@@ -163,49 +164,50 @@ def quantise(network: Network) -> Quantised:
             raise RankorderError(f"{what}: vth = {p.vth} < 0; Loihi 2's threshold is unsigned (17 bit)")
         limits = {"none": 2.0 ** 20}
         if p.vth > 0:
-            limits["17-bit threshold"] = F.MAX_VTH * (1 << F.VTH_SHIFT) / p.vth
+            limits["17-bit threshold"] = formats.MAX_VTH * (1 << formats.VTH_SHIFT) / p.vth
         bias_bound = max(float(np.max(np.abs(p.bias))), 2 * p.vth)
         if bias_bound > 0:
-            limits["13-bit bias mantissa << 7"] = F.MAX_BIAS_MANT * 2 ** F.BIAS_EXP_MAX / bias_bound
+            limits["13-bit bias mantissa << 7"] = formats.MAX_BIAS_MANT * 2 ** formats.BIAS_EXP_MAX / bias_bound
         if fanin[p.name].max() > 0:
             limits["weight_bits: 8-bit weights summed into 16-bit synaptic input"] = (
-                F.MAX_ACT * (1 << F.ACT_SHIFT) / fanin[p.name].max())
+                formats.MAX_ACT * (1 << formats.ACT_SHIFT) / fanin[p.name].max())
         binding = min(limits, key=limits.get)
         scale = 2.0 ** math.floor(math.log2(limits[binding]))
         if scale < 1:
             raise RankorderError(f"{what}: its parameters break Loihi 2's limit {binding} (largest fan-in weight sum "
                                  f"{fanin[p.name].max():g}, vth {p.vth:g}): no integer voltage scale fits")
-        du = int(np.clip(round(p.du * F.DECAY_UNITY) - 1, 0, F.DECAY_UNITY - 1))
-        dv = int(np.clip(round(p.dv * F.DECAY_UNITY), 0, F.DECAY_UNITY - 1))
-        vth = int(round(p.vth * scale / (1 << F.VTH_SHIFT)))
+        du = int(np.clip(round(p.du * formats.DECAY_UNITY) - 1, 0, formats.DECAY_UNITY - 1))
+        dv = int(np.clip(round(p.dv * formats.DECAY_UNITY), 0, formats.DECAY_UNITY - 1))
+        vth = int(round(p.vth * scale / (1 << formats.VTH_SHIFT)))
         mant, exp = _bias(np.asarray(p.bias, float), scale, f"{what}: bias")
         pops[p.name] = QPop(p.name, scale, du, dv, vth, mant, exp)
-        _row(errors, "population", p.name, "du", p.du, (du + 1) / F.DECAY_UNITY)
-        _row(errors, "population", p.name, "dv", p.dv, dv / F.DECAY_UNITY)
-        _row(errors, "population", p.name, "vth", p.vth, vth * (1 << F.VTH_SHIFT) / scale)
+        _row(errors, "population", p.name, "du", p.du, (du + 1) / formats.DECAY_UNITY)
+        _row(errors, "population", p.name, "dv", p.dv, dv / formats.DECAY_UNITY)
+        _row(errors, "population", p.name, "vth", p.vth, vth * (1 << formats.VTH_SHIFT) / scale)
         _row(errors, "population", p.name, "bias", p.bias, mant * 2.0 ** exp / scale)
     projs = {}
     for pr in net.projections:
         what = f"projection {pr.name!r}"
         scale = pops[pr.post].scale
-        unit = scale / (1 << F.ACT_SHIFT)  # a_in units per model weight unit
+        unit = scale / (1 << formats.ACT_SHIFT)  # a_in units per model weight unit
         top = pr.plasticity.w_max if pr.plasticity is not None else float(np.max(pr.weights, initial=0.0))
         # a plastic projection's w_max that is a power of two in a_in units takes the mantissa's top (2^8 steps,
         # held at 255), where Lava's learning engine saturates: w_max is then enforced by the chip itself
-        room = F.MAX_WEIGHT + (pr.plasticity is not None)
-        e = F.WEIGHT_EXP_RANGE[0] if top <= 0 else max(F.WEIGHT_EXP_RANGE[0], math.ceil(math.log2(top * unit / room)))
-        if e > F.WEIGHT_EXP_RANGE[1]:
-            raise RankorderError(f"{what}: weight {top} needs weight_exp {e} > {F.WEIGHT_EXP_RANGE[1]} at the "
+        room = formats.MAX_WEIGHT + (pr.plasticity is not None)
+        lowest = formats.WEIGHT_EXP_RANGE[0]
+        e = lowest if top <= 0 else max(lowest, math.ceil(math.log2(top * unit / room)))
+        if e > formats.WEIGHT_EXP_RANGE[1]:
+            raise RankorderError(f"{what}: weight {top} needs weight_exp {e} > {formats.WEIGHT_EXP_RANGE[1]} at the "
                                  f"voltage scale of {pr.post!r}")
         gain = unit / 2.0 ** e
-        mant = np.minimum(np.rint(pr.weights * gain), F.MAX_WEIGHT).astype(np.int64)
+        mant = np.minimum(np.rint(pr.weights * gain), formats.MAX_WEIGHT).astype(np.int64)
         sign = 1 if pr.sign == "excitatory" else -1
         q = QProj(pr.name, sign * mant, e, gain)
         _row(errors, "projection", pr.name, "weights", pr.weights[pr.mask], mant[pr.mask] / gain)
         if pr.plasticity is not None:
             s = pr.plasticity
             q.w_lo = int(round(s.w_min * gain))
-            q.w_hi = min(F.MAX_WEIGHT, int(math.floor(s.w_max * gain + 1e-9)))
+            q.w_hi = min(formats.MAX_WEIGHT, int(math.floor(s.w_max * gain + 1e-9)))
             _row(errors, "projection", pr.name, "w_min", s.w_min, q.w_lo / gain)
             _row(errors, "projection", pr.name, "w_max", s.w_max, q.w_hi / gain)
             mp, kp, ip, effp = _learning_constant(s.A_plus * gain)
@@ -217,7 +219,7 @@ def quantise(network: Network) -> Quantised:
                 terms.append(f"({-mm}) * 2 ^ {km} * y1 * x0")
             tau_p, tau_m = round(s.tau_plus / net.dt), round(s.tau_minus / net.dt)
             for tau, nm in ((tau_p, "tau_plus"), (tau_m, "tau_minus")):
-                if not 1 <= tau < 2 ** F.TRACE_TAU_BITS:
+                if not 1 <= tau < 2 ** formats.TRACE_TAU_BITS:
                     raise RankorderError(f"{what}: STDP {nm} = {tau} steps is outside Loihi 2's 8-bit trace decay")
             q.rule = {"dw": " + ".join(terms) or "0 * x0", "x1_impulse": ip or 1, "x1_tau": tau_p,
                       "y1_impulse": im or 1, "y1_tau": tau_m, "mant_plus": mp if ip else 0, "exp_plus": kp,

@@ -112,17 +112,16 @@ class _Component:
         from scipy import sparse
 
         fixed = spec["precision"] == "fixed"
-        B = copies
-        self.copies = B
+        self.copies = copies
         self.lif, self.extract, self.inject, self.conns = {}, {}, {}, {}
         out = {}
         for p in spec["populations"]:
             if p["name"] not in pops:
                 continue
-            n = B * p["size"]
+            n = copies * p["size"]
             kw = dict(shape=(n,), du=p["du"], dv=p["dv"], vth=p["vth"], name=p["name"],
-                      bias_mant=np.tile(np.asarray(p["bias_mant"]), B),
-                      bias_exp=np.tile(np.broadcast_to(np.asarray(p["bias_exp"]), (p["size"],)), B))
+                      bias_mant=np.tile(np.asarray(p["bias_mant"]), copies),
+                      bias_exp=np.tile(np.broadcast_to(np.asarray(p["bias_exp"]), (p["size"],)), copies))
             if p["refractory"] and p["reset_interval"]:
                 raise GraphError(f"population {p['name']!r}: refractory with reset_interval has no stock process")
             if p["refractory"]:
@@ -142,7 +141,7 @@ class _Component:
             out[p["name"]] = proc.s_out
         for i in spec["inputs"]:
             if any(pr["pre"] == i["name"] and pr["post"] in pops for pr in spec["projections"]):
-                self.inject[i["name"]] = inj = Injector(shape=(B * i["size"],), buffer_size=chunk)
+                self.inject[i["name"]] = inj = Injector(shape=(copies * i["size"],), buffer_size=chunk)
                 out[i["name"]] = inj.out_port
         for pr in spec["projections"]:
             if pr["post"] not in pops:
@@ -154,7 +153,7 @@ class _Component:
                  np.asarray(w.toarray() if sparse.issparse(w) else w, dtype=dtype))
             kw = dict(weight_exp=pr["weight_exp"], num_weight_bits=8) if fixed else {}
             if pr["name"] in learning:
-                if B != 1:
+                if copies != 1:
                     raise GraphError("a learning graph has one copy")
                 r = pr["learning"]
                 rule = Loihi2FLearningRule(dw=r["dw"], x1_impulse=r["x1_impulse"], x1_tau=r["x1_tau"],
@@ -164,8 +163,8 @@ class _Component:
                                   **kw)
                 self.lif[pr["post"]].s_out.connect(c.s_in_bap)
             elif stored:
-                if B > 1:
-                    w = sparse.kron(sparse.identity(B, dtype=w.dtype), w, format="csr")
+                if copies > 1:
+                    w = sparse.kron(sparse.identity(copies, dtype=w.dtype), w, format="csr")
                 w.eliminate_zeros()
                 if pr["delay"] == 1:
                     c = Sparse(weights=w, name=pr["name"], **kw)
@@ -174,8 +173,8 @@ class _Component:
                     delays.data = np.full(w.nnz, pr["delay"] - 1, dtype=int)
                     c = DelaySparse(weights=w, delays=delays, max_delay=pr["delay"] - 1, name=pr["name"], **kw)
             else:
-                if B > 1:
-                    w = np.kron(np.eye(B, dtype=w.dtype), w)
+                if copies > 1:
+                    w = np.kron(np.eye(copies, dtype=w.dtype), w)
                 if pr["delay"] == 1:
                     c = Dense(weights=w, name=pr["name"], **kw)
                 else:

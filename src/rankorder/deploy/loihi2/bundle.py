@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from rankorder import strict_json
-from rankorder.backends.lava import spec as S
+from rankorder.backends.lava import spec as lava_spec
 from rankorder.deploy import standalone
 from rankorder.deploy.loihi2 import loader, schema
 from rankorder.deploy.loihi2.limits import check
@@ -63,7 +63,7 @@ WORKERS_LINE = "from rankorder.backends.lava.workers import Workers\n"
 def graph_source() -> bytes:
     """``lava_graph.py``: the graph builder (graph.py) with the code of Lava's worker handling (workers.py) in place
     of its import of it: one file, needing numpy and lava-nc only."""
-    here = Path(S.__file__).parent
+    here = Path(lava_spec.__file__).parent
     text = (here / "graph.py").read_text(encoding="utf-8")
     return standalone.inline(text, WORKERS_LINE, here / "workers.py").encode("utf-8")
 
@@ -105,7 +105,7 @@ def training_schedule(network: Network, q, training: list[dict] | None) -> dict 
 
 def manifest(network: Network, source=None, q=None, training: list[dict] | None = None) -> dict:
     net = network
-    reason = S.refusal(net, "fixed")
+    reason = lava_spec.refusal(net, "fixed")
     if reason:
         raise RankorderError(f"loihi2 bundle: {reason}")
     q = q or quantise(net)
@@ -115,7 +115,7 @@ def manifest(network: Network, source=None, q=None, training: list[dict] | None 
     trained = source is not None and Path(source).is_dir()
     return {"format": FORMAT, "version": VERSION, "network": net.name, "dt": net.dt,
             "source": None if source is None else str(source), "trained_weights": trained,
-            "graph": S.fixed_spec(net, q),
+            "graph": lava_spec.fixed_spec(net, q),
             "voltage_scale": {n: qp.scale for n, qp in q.pops.items()},
             "weight_gain": {n: qp.gain for n, qp in q.projs.items()},
             "stdp": {pr.name: {"A_plus": pr.plasticity.A_plus, "A_minus": pr.plasticity.A_minus,
@@ -131,7 +131,7 @@ def export(network: Network, out, source=None, training: list[dict] | None = Non
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RankorderError(f"--out {str(out)!r} exists and is not a directory")
-    reason = S.refusal(network, "fixed")
+    reason = lava_spec.refusal(network, "fixed")
     if reason:
         raise RankorderError(f"loihi2 bundle: {reason}")
     q = quantise(network)

@@ -16,7 +16,7 @@ import hashlib
 from pathlib import Path
 
 from rankorder import budget
-from rankorder.deploy.loihi2 import bundle as B
+from rankorder.deploy.loihi2.bundle import WRITTEN
 from rankorder.deploy.loihi2 import limits
 from rankorder.deploy.loihi2 import schema
 from rankorder.errors import RankorderError
@@ -58,7 +58,7 @@ def check_bundle(path) -> dict:
             budget.check(f"checking {name} of bundle {str(bundle)!r} ({budget.human(size)})", JSON_EXPANSION * size)
         digests = {}
         m = schema.check(bundle, fields=FIELDS, digests=digests)
-        for name, source_of in B.WRITTEN.items():
+        for name, source_of in WRITTEN.items():
             got, want = schema.read(bundle, name), source_of()
             if got != want:
                 raise schema.BundleError(f"{name}: sha256 {hashlib.sha256(got).hexdigest()} is not that of the file "

@@ -44,40 +44,40 @@ LIMITS = {
 
 def values(overrides: dict | None = None) -> dict:
     """The limits' values, with ``overrides`` (name -> positive integer) in place of the table's."""
-    L = {k: v["value"] for k, v in LIMITS.items()}
+    limit = {k: v["value"] for k, v in LIMITS.items()}
     for k, v in (overrides or {}).items():
-        if k not in L:
-            raise RankorderError(f"unknown Loihi 2 limit {k!r}; known: {sorted(L)}")
+        if k not in limit:
+            raise RankorderError(f"unknown Loihi 2 limit {k!r}; known: {sorted(limit)}")
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise RankorderError(f"Loihi 2 limit {k} = {v!r}: must be a positive integer")
-        L[k] = v
-    return L
+        limit[k] = v
+    return limit
 
 
-def synapse_bits(proj, L: dict | None = None) -> int:
+def synapse_bits(proj, limit: dict | None = None) -> int:
     """Estimated bits per synapse: weight, a delay field when delayed, an index when sparse."""
-    L = L or values()
-    bits = L["weight_bits"]
+    limit = limit or values()
+    bits = limit["weight_bits"]
     if proj.delay > 1:
-        bits += L["delay_bits"]
+        bits += limit["delay_bits"]
     if proj.connector == "explicit":
-        bits += L["index_bits"]
+        bits += limit["index_bits"]
     return bits
 
 
 def resources(network: Network, limits: dict | None = None) -> dict:
     """Per population: neurons, incoming synapses, synaptic memory (in all and of its most-connected neuron),
     cores; totals against a chip's limits. ``limits``: overrides, as for ``check``."""
-    L = values(limits)
+    limit = values(limits)
     pops = {}
     for p in network.populations:
         incoming = [pr for pr in network.projections if pr.post == p.name]
         synapses = sum(pr.n_synapses for pr in incoming)
-        mem = sum(math.ceil(pr.n_synapses * synapse_bits(pr, L) / 8) for pr in incoming)
+        mem = sum(math.ceil(pr.n_synapses * synapse_bits(pr, limit) / 8) for pr in incoming)
         fan_in = sum((pr.fan_in() for pr in incoming), np.zeros(p.size, dtype=np.int64))
-        fan_in_bits = sum((pr.fan_in() * synapse_bits(pr, L) for pr in incoming), np.zeros(p.size, dtype=np.int64))
-        cores = max(1, math.ceil(p.size / L["neurons_per_core"]),
-                    math.ceil(mem / L["synaptic_memory_per_core_bytes"]))
+        fan_in_bits = sum((pr.fan_in() * synapse_bits(pr, limit) for pr in incoming), np.zeros(p.size, dtype=np.int64))
+        cores = max(1, math.ceil(p.size / limit["neurons_per_core"]),
+                    math.ceil(mem / limit["synaptic_memory_per_core_bytes"]))
         pops[p.name] = {"neurons": p.size, "synapses_in": int(synapses), "synaptic_memory_bytes": int(mem),
                         "max_fan_in": int(fan_in.max()), "max_fan_in_bytes": math.ceil(int(fan_in_bits.max()) / 8),
                         "cores": cores, "neurons_per_core": math.ceil(p.size / cores),
@@ -87,39 +87,39 @@ def resources(network: Network, limits: dict | None = None) -> dict:
              "synaptic_memory_bytes": sum(v["synaptic_memory_bytes"] for v in pops.values()),
              "cores": sum(v["cores"] for v in pops.values())}
     return {"populations": pops, "total": total,
-            "limits": {k: {"value": L[k], "source": v["source"]} for k, v in LIMITS.items()},
-            "utilisation": {"cores": total["cores"] / L["cores_per_chip"],
-                            "neurons": total["neurons"] / L["neurons_per_chip"],
-                            "synapses": total["synapses"] / L["synapses_per_chip"]}}
+            "limits": {k: {"value": limit[k], "source": v["source"]} for k, v in LIMITS.items()},
+            "utilisation": {"cores": total["cores"] / limit["cores_per_chip"],
+                            "neurons": total["neurons"] / limit["neurons_per_chip"],
+                            "synapses": total["synapses"] / limit["synapses_per_chip"]}}
 
 
-def check_report(report: dict, L: dict) -> dict:
-    """A resource report against the limits ``L`` (values): the report, or a RankorderError naming the population
+def check_report(report: dict, limit: dict) -> dict:
+    """A resource report against the limits ``limit`` (values): the report, or a RankorderError naming the population
     and the limit. The mapping of ``resources`` never puts more on a core than a core holds; a report from
     elsewhere (a bundle's resources.json) may."""
-    mem = L["synaptic_memory_per_core_bytes"]
+    mem = limit["synaptic_memory_per_core_bytes"]
     for name, r in report["populations"].items():
         if r["max_fan_in_bytes"] > mem:
             raise RankorderError(f"population {name!r}: fan-in {r['max_fan_in']} of one neuron needs "
                                  f"{r['max_fan_in_bytes']} B of synaptic memory on its core, more than Loihi 2's "
                                  f"synaptic_memory_per_core_bytes = {mem}")
-        if r["neurons_per_core"] > L["neurons_per_core"]:
+        if r["neurons_per_core"] > limit["neurons_per_core"]:
             raise RankorderError(f"population {name!r}: {r['neurons_per_core']} neurons on one core exceed "
-                                 f"neurons_per_core = {L['neurons_per_core']}")
+                                 f"neurons_per_core = {limit['neurons_per_core']}")
         if r["synaptic_memory_per_core_bytes"] > mem:
             raise RankorderError(f"population {name!r}: {r['synaptic_memory_per_core_bytes']} B of synaptic memory "
                                  f"on one core exceed synaptic_memory_per_core_bytes = {mem}")
     t = report["total"]
-    if t["cores"] > L["cores_per_chip"]:
+    if t["cores"] > limit["cores_per_chip"]:
         worst = max(report["populations"], key=lambda n: report["populations"][n]["cores"])
-        raise RankorderError(f"network needs {t['cores']} cores, more than cores_per_chip = {L['cores_per_chip']} "
+        raise RankorderError(f"network needs {t['cores']} cores, more than cores_per_chip = {limit['cores_per_chip']} "
                              f"(largest: population {worst!r} with {report['populations'][worst]['cores']})")
-    if t["neurons"] > L["neurons_per_chip"]:
+    if t["neurons"] > limit["neurons_per_chip"]:
         raise RankorderError(f"network has {t['neurons']} neurons, more than neurons_per_chip = "
-                             f"{L['neurons_per_chip']}")
-    if t["synapses"] > L["synapses_per_chip"]:
+                             f"{limit['neurons_per_chip']}")
+    if t["synapses"] > limit["synapses_per_chip"]:
         raise RankorderError(f"network has {t['synapses']} synapses, more than synapses_per_chip = "
-                             f"{L['synapses_per_chip']}")
+                             f"{limit['synapses_per_chip']}")
     return report
 
 
@@ -127,14 +127,14 @@ def check(network: Network, report: dict | None = None, limits: dict | None = No
     """The resource report (``resources(network, limits)`` unless given), or a RankorderError naming the population
     or projection and the limit it breaks. ``limits``: overrides (name -> value) of ``LIMITS``, which reach the
     estimate and every check; ``q``: the network's ``Quantised`` form, whose mantissas must fit ``weight_bits``."""
-    L = values(limits)
+    limit = values(limits)
     report = report or resources(network, limits)
     for pr in network.projections:
-        if pr.delay > L["max_delay_steps"]:
+        if pr.delay > limit["max_delay_steps"]:
             raise RankorderError(f"projection {pr.name!r}: delay {pr.delay} steps exceeds Loihi 2's limit "
-                                 f"max_delay_steps = {L['max_delay_steps']}")
+                                 f"max_delay_steps = {limit['max_delay_steps']}")
     for name, qp in (q.projs.items() if q is not None else ()):
-        if int(np.abs(qp.weights).max(initial=0)) >= 1 << L["weight_bits"]:
+        if int(np.abs(qp.weights).max(initial=0)) >= 1 << limit["weight_bits"]:
             raise RankorderError(f"projection {name!r}: a weight mantissa of {int(np.abs(qp.weights).max())} needs "
-                                 f"more than weight_bits = {L['weight_bits']}")
-    return check_report(report, L)
+                                 f"more than weight_bits = {limit['weight_bits']}")
+    return check_report(report, limit)

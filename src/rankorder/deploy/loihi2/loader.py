@@ -104,26 +104,26 @@ def run(bundle, stimulus: dict, steps: int, trials: int, learn: bool = False, co
 
     bundle = Path(bundle)
     m = m or check(bundle)
-    G = _graph_module(bundle, m)
+    lava_graph = _graph_module(bundle, m)
     spec = m["graph"]
     plastic = [p["name"] for p in spec["projections"] if p.get("learning")]
-    B = 1 if learn else max(1, min(int(copies), trials))
+    batch = 1 if learn else max(1, min(int(copies), trials))  # trials run at once, one copy of the graph each
     biases = schedule(m, trials) if learn else None
-    graph = G.Graph(spec, copies=B, learning=plastic if learn else ())
+    graph = lava_graph.Graph(spec, copies=batch, learning=plastic if learn else ())
     pops = {p["name"]: p["size"] for p in spec["populations"]}
     out = {n: np.zeros((trials, steps, s), bool) for n, s in pops.items()}
     try:
-        for lo in range(0, trials, B):
-            hi = min(lo + B, trials)
+        for lo in range(0, trials, batch):
+            hi = min(lo + batch, trials)
             stim = {}
             for i in spec["inputs"]:
-                x = np.zeros((B, steps, i["size"]), bool)
+                x = np.zeros((batch, steps, i["size"]), bool)
                 if i["name"] in stimulus:
                     x[: hi - lo] = stimulus[i["name"]][lo:hi]
-                stim[i["name"]] = x.transpose(0, 2, 1).reshape(B * i["size"], steps)
+                stim[i["name"]] = x.transpose(0, 2, 1).reshape(batch * i["size"], steps)
             rec = graph.run(steps, stim, biases[lo] if learn else None)
             for n, s in pops.items():
-                out[n][lo:hi] = rec[n].reshape(B, s, steps).transpose(0, 2, 1)[: hi - lo]
+                out[n][lo:hi] = rec[n].reshape(batch, s, steps).transpose(0, 2, 1)[: hi - lo]
         learned = {n: graph.get_weights(n).astype(np.int64) for n in plastic} if learn else {}
     finally:
         graph.stop()

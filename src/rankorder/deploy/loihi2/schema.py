@@ -42,12 +42,12 @@ def read(bundle, name: str, limit: int = MAX_BYTES) -> bytes:
             raise BundleError(f"{name}: a symbolic link; every file of a bundle must be a regular file in it") from None
         raise BundleError(f"{name}: cannot be read ({e.strerror})") from None
     with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
+        file_stat = os.fstat(f.fileno())
+        if not stat.S_ISREG(file_stat.st_mode):
             raise BundleError(f"{name}: not a regular file")
         data = f.read(limit + 1)
-        if max(st.st_size, len(data)) > limit:
-            raise BundleError(f"{name}: {max(st.st_size, len(data))} bytes, more than {limit}")
+        if max(file_stat.st_size, len(data)) > limit:
+            raise BundleError(f"{name}: {max(file_stat.st_size, len(data))} bytes, more than {limit}")
         return data
 
 
@@ -258,7 +258,7 @@ def _unique(where: str, names: list) -> None:
         seen.add(n)
 
 
-def _cross(m: dict, F: dict) -> None:
+def _cross(m: dict, fields: dict) -> None:
     """What the schema cannot say: names, references, shapes, ranges that depend on other fields."""
     if m["graph"]["precision"] != "fixed":
         raise BundleError("manifest.json: graph.precision must be 'fixed' (Loihi 2 runs fixed point)")
@@ -276,7 +276,7 @@ def _cross(m: dict, F: dict) -> None:
             raise BundleError(f"manifest.json: {w}.process = {_short(p['process'])}: expected 'LIF' or 'LIFReset' "
                               f"(fixed point has no LIFRefractory)")
         if p["process"] == "LIFReset":
-            ri = int_in(f"{w}.reset_interval", p["reset_interval"], *F["reset_interval"][2:])
+            ri = int_in(f"{w}.reset_interval", p["reset_interval"], *fields["reset_interval"][2:])
             int_in(f"{w}.reset_offset", p["reset_offset"], 0, ri - 1, "LIFReset's reset offset")
         else:
             int_in(f"{w}.reset_interval", p["reset_interval"], 0, 0, "a LIF's reset interval (none)")
@@ -289,7 +289,7 @@ def _cross(m: dict, F: dict) -> None:
             if pr[end] not in (sizes if end == "pre" else pops):
                 raise BundleError(f"manifest.json: {w}.{end} = {_short(pr[end])}: no such population")
         learn = pr["learning"]
-        wf = F["learned_weights" if learn else "weights"]
+        wf = fields["learned_weights" if learn else "weights"]
         _matrix(f"{w}.weights", pr["weights"], (sizes[pr["post"]], sizes[pr["pre"]]), wf[2], wf[3], wf[4])
         _one_sign(f"{w}.weights", pr["weights"])
         want = "LearningDense" if learn else "Dense" if pr["delay"] == 1 else "DelayDense"
@@ -298,11 +298,11 @@ def _cross(m: dict, F: dict) -> None:
         if learn:
             if pr["delay"] != 1:
                 raise BundleError(f"manifest.json: {w}.delay = {pr['delay']}: LearningDense has no delay (1 only)")
-            _dw(f"{w}.learning.dw", learn["dw"], F)
-            if learn["w_max"] != F["learned_weights"][3]:
+            _dw(f"{w}.learning.dw", learn["dw"], fields)
+            if learn["w_max"] != fields["learned_weights"][3]:
                 raise BundleError(f"manifest.json: {w}.learning.w_max = {learn['w_max']}: the stock LearningDense "
-                                  f"saturates learned mantissas at {F['learned_weights'][3]} only, so a lower bound "
-                                  f"would not be enforced on chip")
+                                  f"saturates learned mantissas at {fields['learned_weights'][3]} only, so a lower "
+                                  f"bound would not be enforced on chip")
     plastic = sorted(pr["name"] for pr in g["projections"] if pr["learning"])
     for key, want in (("voltage_scale", pops), ("weight_gain", [pr["name"] for pr in g["projections"]]),
                       ("stdp", plastic)):
@@ -324,7 +324,7 @@ def check(bundle, fields: dict | None = None, digests: dict | None = None) -> di
     """The manifest, every file's sha256 and every value against Loihi 2's limits (``fields``: this file's
     ``FIELDS`` unless given); raises BundleError. Nothing of the bundle is imported. ``digests``, if given, gets
     the sha256 of every file read, manifest.json's too."""
-    F = FIELDS if fields is None else fields
+    fields = FIELDS if fields is None else fields
     bundle = Path(bundle)
     _no_links(bundle)
     data = read(bundle, "manifest.json")
@@ -334,8 +334,8 @@ def check(bundle, fields: dict | None = None, digests: dict | None = None) -> di
                           f"expected {FORMAT!r}")
     if m.get("version") != VERSION:
         raise BundleError(f"manifest.json: version = {_short(m.get('version'))}, this loader reads version {VERSION}")
-    validate(m, MANIFEST, "", F)
-    _cross(m, F)
+    validate(m, MANIFEST, "", fields)
+    _cross(m, fields)
     got = {"manifest.json": hashlib.sha256(data).hexdigest()}
     for name, digest in m["files"].items():
         got[name] = hashlib.sha256(read(bundle, name)).hexdigest()

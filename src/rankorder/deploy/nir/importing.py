@@ -127,12 +127,6 @@ def from_graph(graph, dt: float | None = None) -> Network:
                 raise RankorderError(f"NIR edge ({a!r}, {b!r}): a {kinds[a]} cannot feed a {kinds[b]} in a rankorder "
                                      f"network (a projection is Linear [Delay] between inputs and populations)")
 
-    def one(d, name, what):
-        got = d.get(name, [])
-        if len(got) != 1:
-            raise RankorderError(f"NIR node {name!r} must have exactly one {what}, got {got}")
-        return got[0]
-
     inputs, pops, gains, model_name = [], [], {}, {}
     for name, node in graph.nodes.items():
         if kinds[name] == "Input":
@@ -145,7 +139,7 @@ def from_graph(graph, dt: float | None = None) -> Network:
             pops.append(p)
     if not pops:
         raise RankorderError("the NIR graph has no CubaLIF or LIF node: no population to import")
-    projs = [_projection(graph, name, node, dt, one, pred, succ, model_name, gains)
+    projs = [_projection(graph, name, node, dt, pred, succ, model_name, gains)
              for name, node in graph.nodes.items() if kinds[name] in ("Linear", "Affine")]
     order = {n: k for k, n in enumerate(gmeta.get("order", []) or [])}
     for items in (inputs, pops, projs):  # HDF5 stores nodes by name: restore the network's order
@@ -163,13 +157,21 @@ def from_graph(graph, dt: float | None = None) -> Network:
                    metadata=tuple(meta.items()))
 
 
-def _projection(graph, name, node, dt, one, pred, succ, model_name, gains) -> Projection:
+def _sole_neighbour(neighbours: dict, name: str, what: str) -> str:
+    """The one predecessor or successor (``what``) of node ``name`` in ``neighbours`` (node -> its list of them)."""
+    got = neighbours.get(name, [])
+    if len(got) != 1:
+        raise RankorderError(f"NIR node {name!r} must have exactly one {what}, got {got}")
+    return got[0]
+
+
+def _projection(graph, name, node, dt, pred, succ, model_name, gains) -> Projection:
     nir = nir_module()
     m = schema.read(node, name)
     if m is not None:
         schema.check(m, "projection", f"NIR node {name!r}")
-    pre = one(pred, name, "predecessor")
-    post = one(succ, name, "successor")
+    pre = _sole_neighbour(pred, name, "predecessor")
+    post = _sole_neighbour(succ, name, "successor")
     delay = 1
     if isinstance(graph.nodes[post], nir.Delay):
         d = np.atleast_1d(np.asarray(graph.nodes[post].delay, float))
@@ -182,7 +184,7 @@ def _projection(graph, name, node, dt, one, pred, succ, model_name, gains) -> Pr
             raise RankorderError(f"NIR node {post!r}: delay {d.flat[0]} s is {int(steps.flat[0]) + 1} steps, more "
                                  f"than {MAX_DELAY_STEPS}")
         delay = 1 + int(steps.flat[0])
-        post = one(succ, post, "successor")
+        post = _sole_neighbour(succ, post, "successor")
     w = np.asarray(node.weight, float)  # NIR: (post, pre)
     shape = (graph.nodes[post].v_threshold.size, _pre_size(graph.nodes[pre], pre, nir))
     if w.ndim != 2 or w.shape != shape:

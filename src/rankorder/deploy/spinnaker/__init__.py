@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rankorder import io, strict_json
-from rankorder.backends.pynn import translation as tr
+from rankorder.backends.pynn import translation
 from rankorder.deploy import standalone
 from rankorder.deploy.spinnaker import limits, reports, schema
 from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds
@@ -58,7 +58,7 @@ write_network_graph = False
 TAIL = ".tail"
 
 
-def pulse_tail(pop, cell: tr.Cell, dt: float) -> float:
+def pulse_tail(pop, cell: translation.Cell, dt: float) -> float:
     """The fraction of a synaptic current left one step after a spike arrives on ``pop``, where the reference's
     current lasts one step only (``du = 1``, or a swapped population's pulse); 0 where it is meant to decay.
 
@@ -80,15 +80,15 @@ def network_data(net: Network, scale_voltages: bool = True) -> dict:
     alpha = I tau_m / cm within s16.15 (voltage_scale.py, translation.V_SCALE); False: every scale 1.
     """
     dt = net.dt * 1e3
-    data = _data(net, {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations})
+    data = _data(net, {p.name: translation.cell(p, dt, "spinnaker") for p in net.populations})
     if scale_voltages:
         scales = voltage_scales(data)
         if any(s != 1.0 for s in scales.values()):
-            data = _data(net, {p.name: tr.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
+            data = _data(net, {p.name: translation.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
     return data
 
 
-def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
+def _data(net: Network, cells: dict[str, translation.Cell]) -> dict:
     dt = net.dt * 1e3
     pops = []
     for p in net.populations:
@@ -116,7 +116,7 @@ def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
                           "nA_per_weight": cells[pr.post].w_scale,
                           "connections": [[int(a), int(b), -tail * float(c), float(e) + dt] for a, b, c, e in conns]})
     out = {"format": "rankorder-spinnaker", "name": net.name, "dt_ms": dt, "t0": T0,
-           "profile": tr.PROFILES["spinnaker"], "populations": pops,
+           "profile": translation.PROFILES["spinnaker"], "populations": pops,
            "inputs": [{"name": i.name, "size": i.size} for i in net.inputs], "projections": projs,
            "resets": [{"population": p.name, "interval": p.reset_interval, "offset": p.reset_offset}
                       for p in net.populations if p.reset_interval],

@@ -22,12 +22,12 @@ def check_bundle(path: str | os.PathLike, max_steps: int = schema.DEFAULT_MAX_ST
     steps a trial and the memory budget included."""
     where = f"spinnaker bundle {str(path)!r}"
     try:
-        st = os.lstat(path)
+        file_stat = os.lstat(path)
     except OSError as e:
         raise RankorderError(f"{where}: cannot be read ({e.strerror})") from None
-    if stat.S_ISLNK(st.st_mode):
+    if stat.S_ISLNK(file_stat.st_mode):
         raise RankorderError(f"{where}: is a symlink; give the bundle's own folder")
-    if not stat.S_ISDIR(st.st_mode):
+    if not stat.S_ISDIR(file_stat.st_mode):
         raise RankorderError(f"{where}: not a folder")
     root = str(Path(path).resolve())
     try:

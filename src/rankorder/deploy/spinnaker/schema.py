@@ -100,13 +100,13 @@ def bundle_file(root, rel):
     for part in rel.split("/"):
         path = os.path.join(path, part)
         try:
-            st = os.lstat(path)
+            file_stat = os.lstat(path)
         except OSError as e:
             raise DataError(f"{rel}: cannot be read ({e.strerror})") from None
-        if stat.S_ISLNK(st.st_mode):
+        if stat.S_ISLNK(file_stat.st_mode):
             raise DataError(f"{rel}: {os.path.relpath(path, root)} is a symlink; the bundle's files must be regular "
                             f"files inside it")
-    if not stat.S_ISREG(st.st_mode):
+    if not stat.S_ISREG(file_stat.st_mode):
         raise DataError(f"{rel}: not a regular file")
     return path
 

@@ -79,13 +79,13 @@ def clear_voltage(pop, simulator):
 def decide(spikes, readout):
     """The readout's rule on the trial's spikes (first_spike or most_spikes; ties as the readout says)."""
     if readout["rule"] == "most_spikes":
-        counts = [len([s for s in st if s >= 0]) for st in spikes]
+        counts = [len([s for s in train if s >= 0]) for train in spikes]
         best = max(counts, default=0)
         winners = [c for c, n in enumerate(counts) if n == best]
         if best == 0 or (readout.get("tie") == "none" and len(winners) > 1):
             return -1
         return winners[0]
-    first = [min([s for s in st if s >= 0], default=None) for st in spikes]
+    first = [min([s for s in train if s >= 0], default=None) for train in spikes]
     fired = sorted((s, c) for c, s in enumerate(first) if s is not None)
     if not fired:
         return -1
@@ -118,8 +118,8 @@ def run_trial(sim, simulator, net, stim, trial, map_only):
     spikes = {}
     for p in net["populations"]:
         seg = pops[p["name"]].get_data("spikes").segments[0]
-        trains = sorted(seg.spiketrains, key=lambda st: int(st.annotations.get("source_index", 0)))
-        spikes[p["name"]] = [[int(round(float(s) / dt)) - net["t0"] - 1 for s in st] for st in trains]
+        trains = sorted(seg.spiketrains, key=lambda train: int(train.annotations.get("source_index", 0)))
+        spikes[p["name"]] = [[int(round(float(s) / dt)) - net["t0"] - 1 for s in train] for train in trains]
     sim.end()
     out = {"label": trial.get("label"), "spikes": spikes}
     ro = net.get("readout")
@@ -155,13 +155,13 @@ def output_path(arg, simulator):
     if path == HERE / pathlib.Path(__file__).name or folder == HERE / "data" or HERE / "data" in folder.parents:
         fail(f"--out {str(path)!r} is one of the bundle's own files (the script, data/)")
     try:
-        st = os.lstat(path)
+        file_stat = os.lstat(path)
     except FileNotFoundError:
         return path
-    if stat.S_ISLNK(st.st_mode):
+    if stat.S_ISLNK(file_stat.st_mode):
         fail(f"--out {str(path)!r} is a symlink (to {os.readlink(path)!r}); the results are written only as a "
              f"regular file, never through a link")
-    if not stat.S_ISREG(st.st_mode):
+    if not stat.S_ISREG(file_stat.st_mode):
         fail(f"--out {str(path)!r} exists and is not a regular file")
     return path
 
@@ -232,7 +232,7 @@ def main():
         run_trial(sim, args.simulator, net, stim, stim["trials"][index[0]], True)
         return
     trials = [run_trial(sim, args.simulator, net, stim, stim["trials"][b], False) for b in index]
-    spikes = sum(len(st) for t in trials for trains in t["spikes"].values() for st in trains)
+    spikes = sum(len(train) for t in trials for trains in t["spikes"].values() for train in trains)
     results = {"simulator": args.simulator, "spikes_recorded": spikes, "trials": trials}
     if net.get("readout"):
         ref = stim.get("reference_decisions")
