@@ -11,11 +11,6 @@ import rankorder
 
 ROOT = Path(rankorder.__file__).parent
 README = ROOT.parents[1] / "README.md"
-#: upward imports that are known and on their way out: (importing package, imported package) -> which modules
-KNOWN_UPWARD = {
-    # deploy/spinnaker/__init__.py and deploy/loihi2/bundle.py read a traversal network's parameters
-    ("deploy", "traversal"): "deploy.spinnaker and deploy.loihi2.bundle import rankorder.traversal",
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -122,7 +117,7 @@ def test_every_package_stands_on_one_row_of_the_table():
 
 def test_no_package_imports_upward_or_across_its_row():
     found = upward_imports(import_graph(), layers(README.read_text()))
-    assert {pair: sorted(mods) for pair, mods in found.items() if pair not in KNOWN_UPWARD} == {}
+    assert {pair: sorted(mods) for pair, mods in found.items()} == {}
 
 
 def test_the_check_finds_an_upward_import_and_one_across_a_row():

@@ -48,14 +48,11 @@ mid-run, and cannot run again.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import math
-import multiprocessing
-import os
-import signal
 
 import numpy as np
+
+from rankorder.backends.lava.workers import Workers
 
 PRECISION_TAGS = {"floating": "floating_pt", "fixed": "fixed_pt"}
 
@@ -101,91 +98,6 @@ def _assign(var, value, started: bool) -> None:
         var.init = value.astype(np.asarray(var.init).dtype) if np.ndim(var.init) else value
 
 
-def _libc_prctl():
-    """libc's ``prctl``, looked up now: a forked child of a threaded process must not ``dlopen``."""
-    try:
-        return ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):  # not Linux
-        return None
-
-
-_PRCTL = _libc_prctl()
-_PR_SET_PDEATHSIG = 1
-_STOP = (signal.SIGINT, signal.SIGTERM)
-_forking = 0  # > 0 while a runtime forks its workers
-_forker = 0  # the pid that is forking
-
-
-def _before_fork() -> None:
-    global _forker
-    _forker = os.getpid()
-
-
-def _worker_started() -> None:
-    """In each process a runtime forks: die with the parent, leave SIGINT and SIGTERM to it."""
-    if not _forking:
-        return
-    for s in _STOP:
-        signal.signal(s, signal.SIG_IGN)
-    if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP)
-    if _PRCTL is not None:
-        _PRCTL(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-    if os.getppid() != _forker:  # the parent died before prctl took hold
-        os._exit(1)
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(before=_before_fork, after_in_child=_worker_started)
-
-
-class Workers:
-    """The processes one Lava runtime forks (``with workers.forking(): create_runtime()``), to kill them."""
-
-    def __init__(self):
-        self.procs: list = []
-        self.killed = False
-
-    @contextlib.contextmanager
-    def forking(self):
-        global _forking
-        before = set(multiprocessing.active_children())
-        # held back while forking: a signal between a fork and its hooks would leave a lock taken (logging's)
-        # in the parent or raise in the child; it is raised here when the forks are done
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP) if hasattr(signal, "pthread_sigmask") else None
-        _forking += 1
-        try:
-            yield
-        finally:  # interrupted half-way too: what was forked so far
-            _forking -= 1
-            self.procs += [p for p in multiprocessing.active_children() if p not in before]
-            if held is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, held)
-
-    def kill(self, runtime) -> None:
-        """SIGKILL every worker forked under :meth:`forking` and tell ``runtime`` (Lava's) it is gone, so that
-        nothing (its ``stop``, its ``__del__``) waits for an answer from them."""
-        self.killed = True
-        for p in self.procs:
-            with contextlib.suppress(OSError, ValueError):
-                p.kill()
-        for p in self.procs:
-            with contextlib.suppress(OSError, ValueError, AssertionError):
-                multiprocessing.process.BaseProcess.join(p, 5)  # Lava's SystemProcess.join has no timeout
-        self.procs = []
-        if runtime is None:
-            return
-        runtime._is_started = False
-        runtime._is_running = False
-        # the channels' shared memory: its manager, killed, can no longer unlink it
-        smm = getattr(getattr(runtime, "_messaging_infrastructure", None), "smm", None)
-        for h in getattr(smm, "_shared_memory_handles", ()):
-            with contextlib.suppress(BufferError, OSError):
-                h.close()
-            with contextlib.suppress(OSError):
-                h.unlink()
-
-
 class _Component:
     """The processes of one connected component, their runtime and their host I/O."""
 
@@ -200,17 +112,16 @@ class _Component:
         from scipy import sparse
 
         fixed = spec["precision"] == "fixed"
-        B = copies
-        self.copies = B
+        self.copies = copies
         self.lif, self.extract, self.inject, self.conns = {}, {}, {}, {}
         out = {}
         for p in spec["populations"]:
             if p["name"] not in pops:
                 continue
-            n = B * p["size"]
+            n = copies * p["size"]
             kw = dict(shape=(n,), du=p["du"], dv=p["dv"], vth=p["vth"], name=p["name"],
-                      bias_mant=np.tile(np.asarray(p["bias_mant"]), B),
-                      bias_exp=np.tile(np.broadcast_to(np.asarray(p["bias_exp"]), (p["size"],)), B))
+                      bias_mant=np.tile(np.asarray(p["bias_mant"]), copies),
+                      bias_exp=np.tile(np.broadcast_to(np.asarray(p["bias_exp"]), (p["size"],)), copies))
             if p["refractory"] and p["reset_interval"]:
                 raise GraphError(f"population {p['name']!r}: refractory with reset_interval has no stock process")
             if p["refractory"]:
@@ -230,7 +141,7 @@ class _Component:
             out[p["name"]] = proc.s_out
         for i in spec["inputs"]:
             if any(pr["pre"] == i["name"] and pr["post"] in pops for pr in spec["projections"]):
-                self.inject[i["name"]] = inj = Injector(shape=(B * i["size"],), buffer_size=chunk)
+                self.inject[i["name"]] = inj = Injector(shape=(copies * i["size"],), buffer_size=chunk)
                 out[i["name"]] = inj.out_port
         for pr in spec["projections"]:
             if pr["post"] not in pops:
@@ -242,7 +153,7 @@ class _Component:
                  np.asarray(w.toarray() if sparse.issparse(w) else w, dtype=dtype))
             kw = dict(weight_exp=pr["weight_exp"], num_weight_bits=8) if fixed else {}
             if pr["name"] in learning:
-                if B != 1:
+                if copies != 1:
                     raise GraphError("a learning graph has one copy")
                 r = pr["learning"]
                 rule = Loihi2FLearningRule(dw=r["dw"], x1_impulse=r["x1_impulse"], x1_tau=r["x1_tau"],
@@ -252,8 +163,8 @@ class _Component:
                                   **kw)
                 self.lif[pr["post"]].s_out.connect(c.s_in_bap)
             elif stored:
-                if B > 1:
-                    w = sparse.kron(sparse.identity(B, dtype=w.dtype), w, format="csr")
+                if copies > 1:
+                    w = sparse.kron(sparse.identity(copies, dtype=w.dtype), w, format="csr")
                 w.eliminate_zeros()
                 if pr["delay"] == 1:
                     c = Sparse(weights=w, name=pr["name"], **kw)
@@ -262,8 +173,8 @@ class _Component:
                     delays.data = np.full(w.nnz, pr["delay"] - 1, dtype=int)
                     c = DelaySparse(weights=w, delays=delays, max_delay=pr["delay"] - 1, name=pr["name"], **kw)
             else:
-                if B > 1:
-                    w = np.kron(np.eye(B, dtype=w.dtype), w)
+                if copies > 1:
+                    w = np.kron(np.eye(copies, dtype=w.dtype), w)
                 if pr["delay"] == 1:
                     c = Dense(weights=w, name=pr["name"], **kw)
                 else:

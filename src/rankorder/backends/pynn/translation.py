@@ -115,7 +115,7 @@ STDP_FIELDS = ("A_plus", "A_minus", "tau_plus", "tau_minus", "w_min", "w_max")
 #: and with it every spike, is the same for any s in exact arithmetic; for s a power of two also in binary
 #: floating point (NEST: every propagator term scales by exactly 1 / s). s = 1 except in the spinnaker export,
 #: which takes per population the least power of two that keeps sPyNNaker's alpha = I tau_m / cm within s16.15
-#: (rankorder.deploy.spinnaker.limits.voltage_scales). The cost is resolution: sPyNNaker holds V in steps of
+#: (rankorder.deploy.spinnaker.voltage_scale.voltage_scales). The cost is resolution: sPyNNaker holds V in steps of
 #: 2^-15 mV, that is 2^-15 s / v_thresh of the threshold.
 V_SCALE = ROW["v_scale"]
 

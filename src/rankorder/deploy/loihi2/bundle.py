@@ -8,7 +8,8 @@
 ``OUT/resources.json``     neurons, synapses and synaptic memory per core against Loihi 2's limits;
 ``OUT/load_bundle.py``     checks the bundle and runs it (``rankorder/deploy/loihi2/loader.py``, with Loihi 2's
                            number formats, ``formats.FIELDS``, written into it: ``loader_source``);
-``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``).
+``OUT/lava_graph.py``      the graph builder (``rankorder/backends/lava/graph.py``, with ``workers.py`` written into
+                           it: ``graph_source``).
 
 No pickle is written: the manifest is plain JSON. ``rankorder check OUT`` (``checking.py``) checks a bundle with
 rankorder's own code and limits.
@@ -21,7 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder.backends.lava import spec as S
+from rankorder import strict_json
+from rankorder.backends.lava import spec as lava_spec
+from rankorder.deploy import standalone
 from rankorder.deploy.loihi2 import loader, schema
 from rankorder.deploy.loihi2.limits import check
 from rankorder.deploy.loihi2.schema import FILES, FORMAT, VERSION
@@ -30,17 +33,17 @@ from rankorder.fixed_point import formats
 from rankorder.fixed_point.quantise import quantise
 from rankorder.io import atomic_write, write_json
 from rankorder.model import Network
-from rankorder.traversal import params_of, teacher_bias
 
 IMPORT_LINE = "from rankorder.deploy.loihi2.schema import BundleError, check, read"
 BODY_MARK = "# --- load_bundle.py holds this file from here on ---\n"
 FIELDS_LINE = "\nfrom rankorder.fixed_point.formats import FIELDS\n"
+STRICT_JSON_LINE = "from rankorder.strict_json import json_nesting, strict_json\n"
 
 
 def loader_source() -> bytes:
     """``load_bundle.py``: the loader with the check (``schema.py`` from its marker line on) in place of its import,
-    and rankorder's format table (``formats.FIELDS``) in place of the check's import of it: one file, needing no
-    other."""
+    and rankorder's format table (``formats.FIELDS``) and strict JSON reader (``rankorder.strict_json``) in place
+    of the check's imports of them: one file, needing no other."""
     text = Path(loader.__file__).read_text(encoding="utf-8")
     body = Path(schema.__file__).read_text(encoding="utf-8").split(BODY_MARK)
     lines = [line for line in text.splitlines(keepends=True) if line.startswith(IMPORT_LINE)]
@@ -49,11 +52,20 @@ def loader_source() -> bytes:
                              "FIELDS once")
     table = "".join(f"    {k!r}: {tuple(v)!r},\n" for k, v in formats.FIELDS.items())
     check = body[1].replace(FIELDS_LINE, f"\nFIELDS = {{\n{table}}}\n")
+    check = standalone.inline(check, STRICT_JSON_LINE, Path(strict_json.__file__))
     return text.replace(lines[0], check).encode("utf-8")
 
 
+#: graph.py's import of workers.py, which lava_graph.py holds in its place
+WORKERS_LINE = "from rankorder.backends.lava.workers import Workers\n"
+
+
 def graph_source() -> bytes:
-    return Path(S.__file__).with_name("graph.py").read_bytes()
+    """``lava_graph.py``: the graph builder (graph.py) with the code of Lava's worker handling (workers.py) in place
+    of its import of it: one file, needing numpy and lava-nc only."""
+    here = Path(lava_spec.__file__).parent
+    text = (here / "graph.py").read_text(encoding="utf-8")
+    return standalone.inline(text, WORKERS_LINE, here / "workers.py").encode("utf-8")
 
 
 WRITTEN = {"load_bundle.py": loader_source, "lava_graph.py": graph_source}
@@ -71,27 +83,29 @@ def unenforced_w_max(network: Network, q) -> str | None:
     return None
 
 
-def training_schedule(network: Network, q) -> dict | None:
-    """The traversal network's training (``rankorder.experiments.network.train_and_test``): one phase per class,
-    its teacher biases (``teacher_bias``: its teach relays on, the other classes' detectors silenced, flush off),
-    run in class order; None for a network without one."""
-    try:
-        classes = params_of(network).n_classes
-    except RankorderError:
+def training_schedule(network: Network, q, training: list[dict] | None) -> dict | None:
+    """The training (``rankorder.traversal.train_and_test``): one phase per class, run in class order,
+    ``training[c]`` its run-time biases, population -> per-neuron bias (a traversal network's
+    ``rankorder.traversal.teacher_bias``: its teach relays on, the other classes' detectors silenced, flush off);
+    None without one. A traversal network (its metadata's builder) needs it."""
+    if training is None:
+        if dict(network.metadata).get("builder") == "traversal_network":
+            raise RankorderError("loihi2 bundle: a traversal network needs its training phases, training=[its "
+                                 "teacher biases per class] (rankorder.traversal.teacher_bias)")
         return None
     phases = []
-    for c in range(classes):
+    for c, biases in enumerate(training):
         bias = {}
-        for name, b in teacher_bias(network, c).items():
+        for name, b in biases.items():
             mant, exp = q.bias_to_lava(name, np.broadcast_to(b, (network.population(name).size,)))
             bias[name] = {"bias_mant": mant.tolist(), "bias_exp": exp.tolist()}
         phases.append({"name": f"class {c}", "bias": bias})
-    return {"phases": phases, "order": list(range(classes))}
+    return {"phases": phases, "order": list(range(len(phases)))}
 
 
-def manifest(network: Network, source=None, q=None) -> dict:
+def manifest(network: Network, source=None, q=None, training: list[dict] | None = None) -> dict:
     net = network
-    reason = S.refusal(net, "fixed")
+    reason = lava_spec.refusal(net, "fixed")
     if reason:
         raise RankorderError(f"loihi2 bundle: {reason}")
     q = q or quantise(net)
@@ -101,7 +115,7 @@ def manifest(network: Network, source=None, q=None) -> dict:
     trained = source is not None and Path(source).is_dir()
     return {"format": FORMAT, "version": VERSION, "network": net.name, "dt": net.dt,
             "source": None if source is None else str(source), "trained_weights": trained,
-            "graph": S.fixed_spec(net, q),
+            "graph": lava_spec.fixed_spec(net, q),
             "voltage_scale": {n: qp.scale for n, qp in q.pops.items()},
             "weight_gain": {n: qp.gain for n, qp in q.projs.items()},
             "stdp": {pr.name: {"A_plus": pr.plasticity.A_plus, "A_minus": pr.plasticity.A_minus,
@@ -109,20 +123,20 @@ def manifest(network: Network, source=None, q=None) -> dict:
                                "w_min": pr.plasticity.w_min, "w_max": pr.plasticity.w_max} for pr in net.plastic_projections},
             "readout": None if net.readout is None else {"population": net.readout.population,
                                                          "rule": net.readout.rule, "tie": net.readout.tie},
-            "training": training_schedule(net, q),
+            "training": training_schedule(net, q, training),
             "quantisation_errors": q.errors}
 
 
-def export(network: Network, out, source=None) -> Path:
+def export(network: Network, out, source=None, training: list[dict] | None = None) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise RankorderError(f"--out {str(out)!r} exists and is not a directory")
-    reason = S.refusal(network, "fixed")
+    reason = lava_spec.refusal(network, "fixed")
     if reason:
         raise RankorderError(f"loihi2 bundle: {reason}")
     q = quantise(network)
     report = check(network, q=q)
-    m = manifest(network, source, q)
+    m = manifest(network, source, q, training)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "resources.json", report)
     for name, source_of in WRITTEN.items():

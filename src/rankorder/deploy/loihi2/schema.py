@@ -11,11 +11,12 @@ from __future__ import annotations
 # --- load_bundle.py holds this file from here on ---
 import errno
 import hashlib
-import json
 import os
 import re
 import stat
 from pathlib import Path
+
+from rankorder.strict_json import json_nesting, strict_json
 
 FORMAT = "rankorder/loihi2-bundle"
 VERSION = 4
@@ -41,12 +42,12 @@ def read(bundle, name: str, limit: int = MAX_BYTES) -> bytes:
             raise BundleError(f"{name}: a symbolic link; every file of a bundle must be a regular file in it") from None
         raise BundleError(f"{name}: cannot be read ({e.strerror})") from None
     with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
+        file_stat = os.fstat(f.fileno())
+        if not stat.S_ISREG(file_stat.st_mode):
             raise BundleError(f"{name}: not a regular file")
         data = f.read(limit + 1)
-        if max(st.st_size, len(data)) > limit:
-            raise BundleError(f"{name}: {max(st.st_size, len(data))} bytes, more than {limit}")
+        if max(file_stat.st_size, len(data)) > limit:
+            raise BundleError(f"{name}: {max(file_stat.st_size, len(data))} bytes, more than {limit}")
         return data
 
 
@@ -61,32 +62,11 @@ def _no_links(bundle: Path) -> None:
             raise BundleError(f"{e.name}: a symbolic link; every file of a bundle must be a regular file in it")
 
 
-def _refuse(what):
-    def f(s):
-        raise BundleError(f"manifest.json: {what(s)}")
-    return f
-
-
-def _pairs(pairs):
-    out = {}
-    for k, v in pairs:
-        if k in out:
-            raise BundleError(f"manifest.json: field {k!r} given twice in one object")
-        out[k] = v
-    return out
-
-
-def _int(s: str) -> int:
-    if len(s.lstrip("-")) > MAX_DIGITS:
-        raise BundleError(f"manifest.json: an integer of {len(s)} digits (at most {MAX_DIGITS})")
-    return int(s)
-
-
-def _float(s: str) -> float:
-    x = float(s)
-    if x != x or x in (float("inf"), float("-inf")):
-        raise BundleError(f"manifest.json: {s} is not a finite number")
-    return x
+#: the strict JSON reader's words for the bundle's files
+WORDS = {"digits": "{where}: an integer of {length} digits (at most {limit})",
+         "infinite": "{where}: {text} is not a finite number", "constant": "{where}: {text} is not a finite number",
+         "duplicate": "{where}: field {key!r} given twice in one object", "invalid": "{where}: not JSON ({error})",
+         "deep": "{where}: not JSON ({error})"}
 
 
 def parse(data: bytes, name: str = "manifest.json"):
@@ -95,20 +75,9 @@ def parse(data: bytes, name: str = "manifest.json"):
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise BundleError(f"{name}: not UTF-8 (byte {e.start})") from None
-    brackets = re.sub(r"[^\[\]{}]", "", re.sub(r'"[^"\\]*(?:\\.[^"\\]*)*"', "", text))
-    depth = peak = 0
-    for c in brackets:
-        depth += 1 if c in "[{" else -1
-        peak = max(peak, depth)
-        if peak > MAX_DEPTH:
-            raise BundleError(f"{name}: nested deeper than {MAX_DEPTH} levels")
-    try:
-        return json.loads(text, object_pairs_hook=_pairs, parse_int=_int, parse_float=_float,
-                          parse_constant=_refuse(lambda s: f"{s} is not a finite number"))
-    except BundleError as e:
-        raise BundleError(str(e).replace("manifest.json", name, 1)) from None
-    except (ValueError, RecursionError) as e:
-        raise BundleError(f"{name}: not JSON ({e})") from None
+    if json_nesting(text) > MAX_DEPTH:
+        raise BundleError(f"{name}: nested deeper than {MAX_DEPTH} levels")
+    return strict_json(text, name, BundleError, MAX_DIGITS, WORDS)
 
 
 # The schema: a dict is an object with exactly these fields; [s] a list of s; ("map", s) names -> s;
@@ -289,7 +258,7 @@ def _unique(where: str, names: list) -> None:
         seen.add(n)
 
 
-def _cross(m: dict, F: dict) -> None:
+def _cross(m: dict, fields: dict) -> None:
     """What the schema cannot say: names, references, shapes, ranges that depend on other fields."""
     if m["graph"]["precision"] != "fixed":
         raise BundleError("manifest.json: graph.precision must be 'fixed' (Loihi 2 runs fixed point)")
@@ -307,7 +276,7 @@ def _cross(m: dict, F: dict) -> None:
             raise BundleError(f"manifest.json: {w}.process = {_short(p['process'])}: expected 'LIF' or 'LIFReset' "
                               f"(fixed point has no LIFRefractory)")
         if p["process"] == "LIFReset":
-            ri = int_in(f"{w}.reset_interval", p["reset_interval"], *F["reset_interval"][2:])
+            ri = int_in(f"{w}.reset_interval", p["reset_interval"], *fields["reset_interval"][2:])
             int_in(f"{w}.reset_offset", p["reset_offset"], 0, ri - 1, "LIFReset's reset offset")
         else:
             int_in(f"{w}.reset_interval", p["reset_interval"], 0, 0, "a LIF's reset interval (none)")
@@ -320,7 +289,7 @@ def _cross(m: dict, F: dict) -> None:
             if pr[end] not in (sizes if end == "pre" else pops):
                 raise BundleError(f"manifest.json: {w}.{end} = {_short(pr[end])}: no such population")
         learn = pr["learning"]
-        wf = F["learned_weights" if learn else "weights"]
+        wf = fields["learned_weights" if learn else "weights"]
         _matrix(f"{w}.weights", pr["weights"], (sizes[pr["post"]], sizes[pr["pre"]]), wf[2], wf[3], wf[4])
         _one_sign(f"{w}.weights", pr["weights"])
         want = "LearningDense" if learn else "Dense" if pr["delay"] == 1 else "DelayDense"
@@ -329,11 +298,11 @@ def _cross(m: dict, F: dict) -> None:
         if learn:
             if pr["delay"] != 1:
                 raise BundleError(f"manifest.json: {w}.delay = {pr['delay']}: LearningDense has no delay (1 only)")
-            _dw(f"{w}.learning.dw", learn["dw"], F)
-            if learn["w_max"] != F["learned_weights"][3]:
+            _dw(f"{w}.learning.dw", learn["dw"], fields)
+            if learn["w_max"] != fields["learned_weights"][3]:
                 raise BundleError(f"manifest.json: {w}.learning.w_max = {learn['w_max']}: the stock LearningDense "
-                                  f"saturates learned mantissas at {F['learned_weights'][3]} only, so a lower bound "
-                                  f"would not be enforced on chip")
+                                  f"saturates learned mantissas at {fields['learned_weights'][3]} only, so a lower "
+                                  f"bound would not be enforced on chip")
     plastic = sorted(pr["name"] for pr in g["projections"] if pr["learning"])
     for key, want in (("voltage_scale", pops), ("weight_gain", [pr["name"] for pr in g["projections"]]),
                       ("stdp", plastic)):
@@ -355,7 +324,7 @@ def check(bundle, fields: dict | None = None, digests: dict | None = None) -> di
     """The manifest, every file's sha256 and every value against Loihi 2's limits (``fields``: this file's
     ``FIELDS`` unless given); raises BundleError. Nothing of the bundle is imported. ``digests``, if given, gets
     the sha256 of every file read, manifest.json's too."""
-    F = FIELDS if fields is None else fields
+    fields = FIELDS if fields is None else fields
     bundle = Path(bundle)
     _no_links(bundle)
     data = read(bundle, "manifest.json")
@@ -365,8 +334,8 @@ def check(bundle, fields: dict | None = None, digests: dict | None = None) -> di
                           f"expected {FORMAT!r}")
     if m.get("version") != VERSION:
         raise BundleError(f"manifest.json: version = {_short(m.get('version'))}, this loader reads version {VERSION}")
-    validate(m, MANIFEST, "", F)
-    _cross(m, F)
+    validate(m, MANIFEST, "", fields)
+    _cross(m, fields)
     got = {"manifest.json": hashlib.sha256(data).hexdigest()}
     for name, digest in m["files"].items():
         got[name] = hashlib.sha256(read(bundle, name)).hexdigest()

@@ -6,7 +6,7 @@ Writes to OUT/:
   ``data/network.json`` (IF_curr_exp parameters and from-list connections, translated by the PyNN
   backend's one table, rankorder.backends.pynn.translation, checked against sPyNNaker's ranges,
   limits.SPYNNAKER_RANGES; a ``.tail`` twin ends each one-step synaptic pulse, pulse_tail),
-  ``data/stimulus.json`` (example trials: for a traversal network, the example traversals passed
+  ``data/stimulus.json`` (example trials: for a traversal network, the example trials passed
   in; and the NumPy reference's decisions on them);
 - ``mapping.json`` and ``mapping.md``: sPyNNaker's own mapping of the network on a
   virtual SpiNNaker 1 board (placements, routing tables, per-core SDRAM), run
@@ -18,7 +18,6 @@ Writes to OUT/:
 
 from __future__ import annotations
 
-import ast
 import importlib.util
 import os
 import pprint
@@ -30,13 +29,16 @@ from pathlib import Path
 
 import numpy as np
 
-from rankorder import io
-from rankorder.backends.pynn import translation as tr
+from rankorder import io, strict_json
+from rankorder.backends.pynn import translation
+from rankorder.deploy import standalone
 from rankorder.deploy.spinnaker import limits, reports, schema
+from rankorder.deploy.spinnaker.alpha_bound import alpha_bounds
+from rankorder.deploy.spinnaker.packing import spinnaker2_estimate
+from rankorder.deploy.spinnaker.voltage_scale import voltage_scales
 from rankorder.errors import BackendUnavailable, RankorderError
 from rankorder.model import Network, SpikeInput
 from rankorder.model.stimulus import default_raster
-from rankorder.traversal import params_of, test_stimulus
 
 SCRIPT = "run_spinnaker.py"
 T0 = 2  # an input spike at step k is emitted at (k + T0) dt, as in the PyNN backend
@@ -56,7 +58,7 @@ write_network_graph = False
 TAIL = ".tail"
 
 
-def pulse_tail(pop, cell: tr.Cell, dt: float) -> float:
+def pulse_tail(pop, cell: translation.Cell, dt: float) -> float:
     """The fraction of a synaptic current left one step after a spike arrives on ``pop``, where the reference's
     current lasts one step only (``du = 1``, or a swapped population's pulse); 0 where it is meant to decay.
 
@@ -75,18 +77,18 @@ def network_data(net: Network, scale_voltages: bool = True) -> dict:
     """The network as IF_curr_exp populations and from-list projections (frozen weights).
 
     ``scale_voltages``: each population on the least power-of-two voltage scale that keeps sPyNNaker's
-    alpha = I tau_m / cm within s16.15 (limits.voltage_scales, translation.V_SCALE); False: every scale 1.
+    alpha = I tau_m / cm within s16.15 (voltage_scale.py, translation.V_SCALE); False: every scale 1.
     """
     dt = net.dt * 1e3
-    data = _data(net, {p.name: tr.cell(p, dt, "spinnaker") for p in net.populations})
+    data = _data(net, {p.name: translation.cell(p, dt, "spinnaker") for p in net.populations})
     if scale_voltages:
-        scales = limits.voltage_scales(data)
+        scales = voltage_scales(data)
         if any(s != 1.0 for s in scales.values()):
-            data = _data(net, {p.name: tr.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
+            data = _data(net, {p.name: translation.cell(p, dt, "spinnaker", scales[p.name]) for p in net.populations})
     return data
 
 
-def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
+def _data(net: Network, cells: dict[str, translation.Cell]) -> dict:
     dt = net.dt * 1e3
     pops = []
     for p in net.populations:
@@ -114,7 +116,7 @@ def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
                           "nA_per_weight": cells[pr.post].w_scale,
                           "connections": [[int(a), int(b), -tail * float(c), float(e) + dt] for a, b, c, e in conns]})
     out = {"format": "rankorder-spinnaker", "name": net.name, "dt_ms": dt, "t0": T0,
-           "profile": tr.PROFILES["spinnaker"], "populations": pops,
+           "profile": translation.PROFILES["spinnaker"], "populations": pops,
            "inputs": [{"name": i.name, "size": i.size} for i in net.inputs], "projections": projs,
            "resets": [{"population": p.name, "interval": p.reset_interval, "offset": p.reset_offset}
                       for p in net.populations if p.reset_interval],
@@ -128,23 +130,19 @@ def _data(net: Network, cells: dict[str, tr.Cell]) -> dict:
 def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
     """Example trials and the reference's decisions on them.
 
-    A traversal network: ``examples`` = (features (N, contacts, features), N labels), the traversals to
-    run (``rankorder.experiments.objects.example_traversals`` gives the paper's objects, noise-free and
-    noisy). Otherwise the inputs' own spikes. ``reference_decisions``: the NumPy reference's decisions
-    (a network with a readout).
+    ``examples`` = (stimulus, steps, labels): the trials' input rasters, input -> (N, steps, size) bool, and one
+    label per trial (for a traversal network, which needs them: ``rankorder.traversal.test_stimulus`` of
+    ``rankorder.synthetic.example_traversals``, the paper's objects, noise-free and noisy). Without
+    them, the inputs' own spikes. ``reference_decisions``: the NumPy reference's decisions (a network with a
+    readout).
     """
     dt = net.dt * 1e3
-    meta = dict(net.metadata)
-    if meta.get("builder") == "traversal_network":
-        p = params_of(net)
-        if examples is None:
-            raise RankorderError("spinnaker export: a traversal network needs example traversals, "
-                                 "examples=(features, labels) (rankorder.experiments.objects.example_traversals)")
-        x, labels = np.asarray(examples[0], dtype=float), list(examples[1])
-        if x.ndim != 3 or x.shape[1:] != (p.contacts, p.n_features) or len(labels) != len(x):
-            raise RankorderError(f"spinnaker export: example traversals have shape {x.shape} with {len(labels)} "
-                                 f"labels, the network needs (N, {p.contacts}, {p.n_features}) and N labels")
-        stim, steps = test_stimulus(net, x)
+    if examples is not None:
+        stim, steps, labels = _example_trials(net, examples)
+    elif dict(net.metadata).get("builder") == "traversal_network":
+        raise RankorderError("spinnaker export: a traversal network needs example trials, examples=(stimulus, "
+                             "steps, labels) (rankorder.traversal.test_stimulus of "
+                             "rankorder.synthetic.example_traversals)")
     else:
         steps = 1
         for i in net.inputs:
@@ -167,20 +165,42 @@ def example_stimulus(net: Network, examples: tuple | None = None) -> dict:
     return out
 
 
+def _example_trials(net: Network, examples: tuple) -> tuple[dict, int, list]:
+    """``examples`` checked against the network's inputs: (stimulus, steps, labels), one line naming what is off."""
+    try:
+        stim, steps, labels = examples
+    except (TypeError, ValueError):
+        raise RankorderError("spinnaker export: examples must be (stimulus, steps, labels)") from None
+    steps, labels, sizes = int(steps), list(labels), {i.name: i.size for i in net.inputs}
+    stim = {name: np.asarray(r, dtype=bool) for name, r in dict(stim).items()}
+    for name, r in stim.items():
+        if name not in sizes:
+            raise RankorderError(f"spinnaker export: example stimulus {name!r} is not an input of the network "
+                                 f"(inputs: {', '.join(sizes)})")
+        if r.shape != (len(labels), steps, sizes[name]):
+            raise RankorderError(f"spinnaker export: example stimulus {name!r} has shape {r.shape}, the network "
+                                 f"needs ({len(labels)} trials, {steps} steps, {sizes[name]} neurons)")
+    return stim, steps, labels
+
+
 #: the line of script.py that the export replaces by the limits and the schema's code
 SCHEMA_MARK = "#@SCHEMA@\n"
+#: schema.py's imports of its schema language (conform.py) and of the strict JSON reader, whose code the script
+#: holds in their place
+CONFORM_LINE = "from rankorder.deploy.spinnaker.conform import DataError, conform, show\n"
+STRICT_JSON_LINE = "from rankorder.strict_json import RANKORDER_WORDS, json_nesting, strict_json\n"
 
 
 def script_text() -> str:
     """The bundle's run_spinnaker.py: script.py with, at its mark, ``LIMITS`` (sPyNNaker's ranges,
-    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring), so the script checks its data
-    with the same schema as rankorder's check_bundle, and stands alone."""
+    limits.SPYNNAKER_RANGES) and the code of schema.py (all but its docstring, with conform.py's and
+    rankorder.strict_json's code in place of its imports of them), so the script checks its data with the same
+    schema as rankorder's check_bundle, and stands alone."""
     here = Path(__file__).parent
     text = (here / "script.py").read_text(encoding="utf-8")
-    code = (here / "schema.py").read_text(encoding="utf-8")
-    tree = ast.parse(code)
-    start = tree.body[0].end_lineno if ast.get_docstring(tree) is not None else 0
-    code = "".join(code.splitlines(keepends=True)[start:]).strip("\n")
+    code = standalone.code_of(here / "schema.py")
+    code = standalone.inline(code, CONFORM_LINE, here / "conform.py")
+    code = standalone.inline(code, STRICT_JSON_LINE, Path(strict_json.__file__))
     if text.count(SCHEMA_MARK) != 1:
         raise AssertionError(f"script.py must hold the line {SCHEMA_MARK.strip()!r} once")
     block = (f"# ---- written by rankorder's export: sPyNNaker's ranges (rankorder/deploy/spinnaker/limits.py) ----\n"
@@ -191,13 +211,14 @@ def script_text() -> str:
 
 def write_bundle(net: Network, out: Path, examples: tuple | None = None) -> dict:
     """Write the script and data/; refuses (by name and value) anything outside sPyNNaker's ranges. Returns the
-    weight resolution per post population and receptor and the current / alpha bounds (limits.alpha_bounds)."""
+    weight resolution per post population and receptor and the current / alpha bounds (alpha_bound.alpha_bounds)."""
     data = network_data(net)
     resolution = limits.check_spynnaker_ranges(data)
+    stimulus = example_stimulus(net, examples)  # refused before anything is written
     io.write_json(out / "data" / "network.json", data)
-    io.write_json(out / "data" / "stimulus.json", example_stimulus(net, examples))
+    io.write_json(out / "data" / "stimulus.json", stimulus)
     io.write_text(out / SCRIPT, script_text())
-    return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": limits.alpha_bounds(data)}
+    return {"weight_resolution_nA_at_most": resolution, "alpha_bounds": alpha_bounds(data)}
 
 
 def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
@@ -236,8 +257,7 @@ def map_on_virtual_board(out: Path, timeout: float = 600.0) -> Path:
 
 def export(network: Network, out: str | Path, source=None, map_board: bool = True, examples: tuple | None = None) -> Path:
     out = Path(out)
-    estimate = limits.spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
-    limits.check_spinnaker1(network)
+    estimate = spinnaker2_estimate(network)  # raises if a single neuron cannot fit one PE
     checked = write_bundle(network, out, examples)
     io.write_json(out / "spinnaker2.json", estimate)
     summary = {"network": network.name, "source": str(source) if source is not None else None,
