@@ -21,8 +21,9 @@ class RuntimeRuns:
         bd.group.lrn = int(any(learn.values()))
         bd.group.act = True  # every neuron updated in the run's first step
         bd.group.bias = bias_all
-        for key, (w, on) in self._plastic_arrays(learn).items():
-            bd.syn[key].w, bd.syn[key].learn = w, on
+        on = self._learning_switches(learn)
+        for key, w in self._plastic_weights().items():
+            bd.syn[key].w, bd.syn[key].learn = w, on[key]
         n_before = bd.monitor.num_spikes
         monitors = []
         if history is not None:

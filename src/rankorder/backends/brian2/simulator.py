@@ -21,15 +21,19 @@ ordinary variable, so a run can be cut into chunks.
 Runs. Inputs are TimedArrays of ``chunk_steps`` rows, refilled for every
 chunk of a run. ``numpy`` and ``cython`` build one Brian2 Network at compile
 time and run it chunk after chunk. ``cpp_standalone`` builds one binary that
-simulates up to one chunk (it stops after the run's last step); a run is a
-sequence of executions of that binary, the
-inputs, biases, learning switches and the state at the chunk boundary passed
-as Brian2's run-time arguments (``name=file``). The binary is cached per
-network structure in the project's ``.cache/brian2``.
+simulates up to one chunk per execution (it stops after the run's last
+step), cached per network structure in the project's ``.cache/brian2``. The
+binary runs as one process for the life of the compiled network (loop.py):
+its synapses are created once, and each execution (a chunk of a run) is a
+command on its stdin carrying Brian2's run-time arguments (``name=file``:
+inputs, biases, learning switches, and the weights only when the process
+does not hold them already); the weights and the neurons' state stay in its
+memory from one execution to the next.
 
 Modules: ``mapping`` (the parameter table and the code generated from it),
 ``layout`` (where neurons and synapses live), ``build`` (the Brian2 objects),
-``runtime`` and ``standalone`` (the two ways of running them), this one
+``runtime`` and ``standalone`` (the two ways of running them), ``loop`` (the
+standalone binary's loop over executions), this one
 (the compiled network and the backend).
 """
 
@@ -66,6 +70,7 @@ class CompiledBrian2(RuntimeRuns, StandaloneRuns, HeldWeights):
         self._layout = Layout(network)
         self._plastic = [p for p in network.projections if p.plasticity is not None]
         self._w = {p.name: np.array(p.weights, dtype=float) for p in self._plastic}
+        self._w_version = 0  # counts the changes of self._w (cpp_standalone sends the weights only when changed)
         self.timings: dict[str, float] = {}
         # the setting is the user's choice; rankorder's own cache folder only if its parents are safe
         self._cache = cache_root(cache_dir) / "brian2" if cache_dir else cache.private("brian2")
@@ -86,19 +91,27 @@ class CompiledBrian2(RuntimeRuns, StandaloneRuns, HeldWeights):
             self._build.network.run(0 * b2.second, namespace={})  # generate (cython: compile) the code now
         self.timings["compile_s"] = time.perf_counter() - t0
 
-    def _plastic_arrays(self, learn: dict[str, bool]) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
-        """Per plastic Synapses object: (weights, learning switch) of every synapse, in creation order."""
+    def _plastic_weights(self) -> dict[tuple, np.ndarray]:
+        """Per plastic Synapses object: the weight of every synapse, in creation order."""
         out = {}
         for key, projs in self._layout.groups.items():
-            if not key[1]:
-                continue
-            w, on = [], []
-            for pr in projs:
-                _, _, ii, jj = self._layout.where[pr.name]
-                w.append(self._w[pr.name][ii, jj])
-                on.append(np.full(len(ii), bool(learn[pr.name])))
-            out[key] = (np.concatenate(w), np.concatenate(on))
+            if key[1]:
+                parts = [self._w[pr.name][self._layout.where[pr.name][2:]] for pr in projs]  # [(ii, jj)]
+                out[key] = np.concatenate(parts)
         return out
+
+    def _learning_switches(self, learn: dict[str, bool]) -> dict[tuple, np.ndarray]:
+        """Per plastic Synapses object: the run's learning switch of every synapse, in creation order."""
+        out = {}
+        for key, projs in self._layout.groups.items():
+            if key[1]:
+                out[key] = np.concatenate([np.full(len(self._layout.where[pr.name][2]), bool(learn[pr.name]))
+                                           for pr in projs])
+        return out
+
+    def set_weights(self, weights) -> None:
+        super().set_weights(weights)
+        self._w_version += 1  # a standalone process holding the earlier weights is sent these
 
     def _store_weights(self, key, w: np.ndarray) -> None:
         for pr in self._layout.groups[key]:

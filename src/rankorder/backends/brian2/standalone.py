@@ -1,5 +1,5 @@
-"""cpp_standalone: one binary per network structure, cached, executed chunk after chunk with the run's inputs
-and the state at each chunk boundary as Brian2's run-time arguments."""
+"""cpp_standalone: one binary per network structure, cached, run as one process that executes chunk after chunk
+with the run's inputs as Brian2's run-time arguments, keeping the synapses, weights and state in memory."""
 
 from __future__ import annotations
 
@@ -9,17 +9,19 @@ import os
 import subprocess
 import tempfile
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
 
 from rankorder.backends.brian2.build import Build
 from rankorder.backends.brian2.layout import Layout
+from rankorder.backends.brian2.loop import DONE, loop_code, outputs
 from rankorder.io import write_json
 from rankorder.model import Network
 
 #: the modules whose code the binary is generated from (a change rebuilds it)
-SOURCES = [Path(__file__).parent / n for n in ("mapping.py", "layout.py", "build.py", "standalone.py",
+SOURCES = [Path(__file__).parent / n for n in ("mapping.py", "layout.py", "build.py", "standalone.py", "loop.py",
                                                   "templates/threshold.cpp")]
 CODE = b"".join(f.read_bytes() for f in SOURCES)  # read once, with the modules this process runs
 
@@ -44,6 +46,8 @@ class StandaloneRuns:
         return self._bins[history]
 
     def _run_standalone(self, steps, stim, bias_all, learn, history):
+        """One run: an execution per chunk, by the binary's process, which keeps the weights and the state from
+        one execution to the next (the weights are sent only when the process does not hold these)."""
         net = self.network
         bn = self._binary(history is not None)
         C = bn.chunk
@@ -52,35 +56,30 @@ class StandaloneRuns:
         hist_rows = {key: [] for key in bn.files["history"]}
         with tempfile.TemporaryDirectory(prefix="run-", dir=bn.project) as tmp:
             tmp = Path(tmp)
-            res = [tmp / "r0", tmp / "r1"]
             f = tmp / "bias.dat"
             bias_all.astype(np.float64).tofile(f)
-            fixed = [f"neurons.bias={f}", f"neurons.L={steps}", f"neurons.lrn={int(any(learn.values()))}"]
-            w_files = {}
-            for key, (w, on) in self._plastic_arrays(learn).items():
-                sname = bn.names[key]
-                w_files[key] = tmp / f"w_{sname}.dat"
-                w.astype(np.float64).tofile(w_files[key])
-                f = tmp / f"learn_{sname}.dat"
+            first = [f"neurons.bias={f}", f"neurons.L={steps}", f"neurons.lrn={int(any(learn.values()))}"]
+            for key, on in self._learning_switches(learn).items():
+                f = tmp / f"learn_{bn.names[key]}.dat"
                 on.astype(np.bool_).tofile(f)
-                fixed += [f"{sname}.learn={f}"]
-            prev = None
+                first.append(f"{bn.names[key]}.learn={f}")
+            if bn.holds != self._w_version:  # the process's weights are not the compiled network's
+                for key, w in self._plastic_weights().items():
+                    f = tmp / f"w_{bn.names[key]}.dat"
+                    w.astype(np.float64).tofile(f)
+                    first.append(f"{bn.names[key]}.w={f}")
+            bn.holds = None  # until the run has ended
             for c, o in enumerate(range(0, total, C)):
                 n = min(C, total - o)
                 vals = np.zeros((C, stim.shape[1]))
                 vals[:n] = stim[o:o + n]
                 f = tmp / f"stim_{c % 2}.dat"
                 vals.tofile(f)
-                args = fixed + [f"stim.values={f}", f"neurons.koff={o % steps}", f"neurons.n_run={n}"]
-                if prev is not None:  # carry the state across the chunk boundary
-                    args += [f"neurons.{v}={prev / fn}" for v, fn in bn.files["state"].items()]
-                for key, sname in bn.names.items():
-                    if not key[1]:
-                        continue
-                    w = w_files[key] if prev is None else prev / bn.files["syn"][key]["w"]
-                    args.append(f"{sname}.w={w}")
-                out = res[c % 2]
-                bn.execute(args, out)
+                # every execution starts with every neuron updated and no spike in its steps (as a fresh one)
+                args = (first if c == 0 else []) + [f"stim.values={f}", f"neurons.koff={o % steps}",
+                                                     f"neurons.n_run={n}", "neurons.act=1", "neurons.sk=-1"]
+                out = tmp / f"r{c % 2}"
+                bn.run(args, out)
                 fi, ft = bn.files["monitor"]
                 idx = np.fromfile(out / fi, dtype=np.int32).astype(np.int64)
                 k = np.rint(np.fromfile(out / ft, dtype=np.float64) / net.dt).astype(np.int64)
@@ -90,9 +89,10 @@ class StandaloneRuns:
                 for key, fn in bn.files["history"].items():
                     w = np.fromfile(out / fn, dtype=np.float64)
                     hist_rows[key].append(w.reshape(-1, len(bn.expected[key][0]))[:n])
-                prev = out
             for key in bn.files["syn"]:
-                self._store_weights(key, np.fromfile(prev / bn.files["syn"][key]["w"], dtype=np.float64))
+                self._store_weights(key, np.fromfile(out / bn.files["syn"][key]["w"], dtype=np.float64))
+        self._w_version += 1
+        bn.holds = self._w_version
         if history is not None:
             self._append_history(history, {key: np.concatenate(r) for key, r in hist_rows.items()})
         return np.concatenate(steps_out), np.concatenate(idx_out)
@@ -118,7 +118,9 @@ def _unkeyed(d):
 
 
 class Binary:
-    """One cpp_standalone build: a binary simulating ``chunk`` steps, and the file names of its variables."""
+    """One cpp_standalone build: a binary simulating up to ``chunk`` steps per execution, the names of its
+    synapse groups and the files an execution writes; and the process running it (loop.py), started at the
+    first execution and kept until this object goes (or an execution fails)."""
 
     def __init__(self, b2, net: Network, layout: Layout, cache: Path, chunk: int, history: bool):
         from rankorder.model.fileformat import to_dict
@@ -128,6 +130,8 @@ class Binary:
         self.project = cache / "standalone" / key
         self.chunk = chunk
         self.expected = {k: (lambda a: (a["i"], a["j"]))(layout.synapse_arrays(k)) for k in layout.groups}
+        self.holds = None  # which version of the compiled network's weights the process holds (None: unknown)
+        self._process = None
         self._checked = False
         manifest = self.project / "rankorder-manifest.json"
         self.project.parent.mkdir(parents=True, exist_ok=True)
@@ -136,10 +140,10 @@ class Binary:
         with FileLock(str(self.project) + ".lock"):
             if not (manifest.exists() and (self.project / "main").exists()):
                 self._build(b2, net, layout, history)
-                write_json(manifest, {"files": _keyed(self.files), "names": _keyed(self.names)})
+                write_json(manifest, {"names": _keyed(self.names)})
             m = json.loads(manifest.read_text())
-        self.files = _unkeyed(m["files"])
         self.names = _unkeyed(m["names"])
+        self.files = outputs(self.names, history)
         self.cached = not hasattr(self, "_built")  # True: an earlier build of the same network was reused
 
     def _build(self, b2, net: Network, layout: Layout, history: bool) -> None:
@@ -158,31 +162,29 @@ class Binary:
                         recorders[key] = b2.StateMonitor(s, "w", record=True, when="end", order=10**6,
                                                          name=f"{s.name}_w")
                         bd.network.add(recorders[key])
+            self.names = {key: s.name for key, s in bd.syn.items()}
+            before, after = loop_code(device, bd, recorders, outputs(self.names, history))
+            device.insert_code("before_network_run", before)
+            device.insert_code("after_network_run", after)
             bd.network.run(self.chunk * net.dt * b2.second, namespace={})
             device.build(directory=str(self.project), compile=True, run=False, with_output=False)
-            fname = device.get_array_filename
-            g = bd.group
-            self.files = {
-                "state": {v: fname(g.variables[v]) for v in g.variables
-                          if v in ("u", "v", "ref_end") or (v[:1] in "bxy" and v[1:].isdigit())},
-                "monitor": (fname(bd.monitor.variables["i"]), fname(bd.monitor.variables["t"])),
-                "syn": {key: {"w": fname(s.variables["w"])} for key, s in bd.syn.items() if key[1]},
-                "history": {key: fname(m.variables["w"]) for key, m in recorders.items()},
-                "order": {key: (fname(s.variables["_synaptic_pre"]), fname(s.variables["_synaptic_post"]))
-                          for key, s in bd.syn.items()},
-            }
-            self.names = {key: s.name for key, s in bd.syn.items()}
             self._built = True
         finally:
             device.reinit()
             b2.set_device("runtime")
 
-    def execute(self, args: list[str], results: Path) -> None:
+    def run(self, args: list[str], results: Path) -> None:
+        """One execution with Brian2 run-time arguments ``args`` (``name=value``), its outputs in ``results``."""
         results.mkdir(parents=True, exist_ok=True)
-        cmd = [str(self.project / "main"), "--results_dir", str(results) + os.sep] + args
-        r = subprocess.run(cmd, cwd=self.project, capture_output=True, text=True)
-        if r.returncode != 0 or "Error" in r.stderr:
-            raise RuntimeError(f"Brian2 standalone binary failed ({r.returncode}): {r.stderr[-2000:]}")
+        if self._process is None or self._process.owner != os.getpid():  # none yet, or a forked copy's
+            self._process = Process(self.project)
+            self._checked = False
+        try:
+            self._process.execute([str(results) + os.sep] + args)
+        except RuntimeError:
+            self._process.stop()
+            self._process, self.holds = None, None
+            raise
         if not self._checked:  # the synapses must exist in the order the weights are passed in
             for key, (fpre, fpost) in self.files["order"].items():
                 pre = np.fromfile(results / fpre, dtype=np.int32)
@@ -190,3 +192,51 @@ class Binary:
                 if not (np.array_equal(pre, self.expected[key][0]) and np.array_equal(post, self.expected[key][1])):
                     raise RuntimeError(f"Brian2 standalone created the synapses of {self.names[key]} in another order")
             self._checked = True
+
+
+class Process:
+    """The standalone binary running, reading one execution per command on its stdin (loop.py)."""
+
+    def __init__(self, project: Path):
+        self.owner = os.getpid()
+        self.proc = subprocess.Popen([str(project / "main")], cwd=project, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self._finalizer = weakref.finalize(self, _stop, self.proc, self.owner)
+
+    def execute(self, lines: list[str]) -> None:
+        if any("\n" in ln for ln in lines):
+            raise RuntimeError(f"a run-time argument of the Brian2 standalone binary contains a newline: {lines!r}")
+        said = []
+        try:
+            self.proc.stdin.write("\n".join(lines) + "\n\n")
+            self.proc.stdin.flush()
+            for line in self.proc.stdout:
+                if line.rstrip("\n") == DONE:
+                    break
+                said.append(line)
+            else:
+                raise RuntimeError("ended")
+        except (OSError, RuntimeError):
+            code = self.proc.wait()
+            raise RuntimeError(f"Brian2 standalone binary failed ({code}): {''.join(said)[-2000:]}") from None
+        if any("Error" in ln or "Could not" in ln for ln in said):
+            raise RuntimeError(f"Brian2 standalone binary failed: {''.join(said)[-2000:]}")
+
+    def stop(self) -> None:
+        self._finalizer()
+
+
+def _stop(proc, owner: int) -> None:
+    """End the binary's process: end of input ends its loop; killed if it does not end within 10 s. Only by
+    the process that started it (not by a forked copy of that one)."""
+    if os.getpid() != owner:
+        return
+    try:
+        proc.stdin.close()
+        proc.wait(timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        proc.kill()
+        proc.wait()
+    finally:
+        if proc.stdout:
+            proc.stdout.close()
