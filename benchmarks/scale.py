@@ -13,6 +13,12 @@ and memory against that count.
 
     python benchmarks/scale.py                    # all backends, the full grid
     python benchmarks/scale.py --backends numpy --features 3 8 --classes 2
+
+One point on its own, compared with the reference's trained weights, then recorded in scale.json:
+
+    python benchmarks/scale.py --child --backend numpy --features 64 --classes 77 --save-weights ref.npz
+    python benchmarks/scale.py --child --backend brian2 --features 64 --classes 77 --weights-like ref.npz > p.txt
+    python benchmarks/scale.py --add-point p.txt --features 64 --classes 77
 """
 
 from __future__ import annotations
@@ -63,7 +69,7 @@ def task(n_features: int, n_classes: int, train: int, test: int, seed: int) -> t
 
 
 def child(name: str, n_features: int, n_classes: int, train: int, test: int, seed: int,
-          test_limit: int | None = None) -> None:
+          test_limit: int | None = None, save_weights: str | None = None, weights_like: str | None = None) -> None:
     from rankorder.experiments.network import train_and_test
     from rankorder.traversal import traversal_network
 
@@ -96,11 +102,27 @@ def child(name: str, n_features: int, n_classes: int, train: int, test: int, see
     r["measured_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     r["load_average_at_end"] = list(os.getloadavg())
     r["simulate_cpu_s"] = r["train"]["cpu_s"] + r["test"]["cpu_s"]
+    if save_weights:  # the trained weights, for another backend's point to be compared with (--weights-like)
+        np.savez(save_weights, backend=name, **compiled.weights)
+    if weights_like:
+        r["weights_vs"] = compare_weights(compiled.weights, weights_like)
     r["synaptic_events"] = r["train"]["synaptic_events"] + r["test"]["synaptic_events"]
     r.update(predictions(net, n_features, n_classes, train, len(test_y)))
     r["steps_per_s"] = (r["train"]["steps"] + r["test"]["steps"]) / t_sim
     r["synaptic_events_per_s"] = (r["train"]["synaptic_events"] + r["test"]["synaptic_events"]) / t_sim
     common.emit(r)
+
+
+def compare_weights(weights: dict, path: str) -> dict:
+    """How far the trained ``weights`` are from those another point saved (``--save-weights``): the largest
+    absolute difference over every plastic synapse, and whether each is equal to 1e-9 relative to the larger
+    (the conformance matrix's "exact")."""
+    other = np.load(path)
+    diff = max(float(np.max(np.abs(weights[k] - other[k]), initial=0.0)) for k in weights)
+    equal = all(np.allclose(weights[k], other[k], rtol=1e-9, atol=0.0) for k in weights)
+    return {"backend": str(other["backend"]), "file": Path(path).name, "projections": len(weights),
+            "values": int(sum(v.size for v in weights.values())), "max_abs_difference": diff,
+            "equal_to_1e-9_relative": bool(equal and set(weights) == set(other.files) - {"backend"})}
 
 
 def predictions(net, n_features: int, n_classes: int, train: int, test_trials: int) -> dict:
@@ -271,13 +293,17 @@ def main(argv=None) -> dict:
     ap.add_argument("--add-point", metavar="FILE",
                     help="record in scale.json the point that `scale.py --child ...` (same --train, --test, --seed) "
                          "printed into FILE, then refit and redraw")
+    ap.add_argument("--save-weights", metavar="NPZ", help="with --child: save the trained weights in NPZ")
+    ap.add_argument("--weights-like", metavar="NPZ",
+                    help="with --child: record how far the trained weights are from those saved in NPZ")
     a = ap.parse_args(argv)
     if a.plot_only:
         data = json.loads((common.RESULTS / "scale.json").read_text())
         figure(data)
         return data
     if a.child:
-        child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed, a.test_limit or None)
+        child(a.backend, a.features[0], a.classes[0], a.train, a.test, a.seed, a.test_limit or None,
+              a.save_weights, a.weights_like)
         return {}
     if a.add_point:
         return add_point(a)
