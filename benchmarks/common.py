@@ -127,6 +127,20 @@ def _descendants(pid: int) -> list[int]:
     return out
 
 
+def live_descendants_cpu() -> float:
+    """CPU seconds of the processes below this one that have not been waited for yet (user and system, their
+    own and that of their waited-for children: fields 14-17 of /proc/PID/stat). Once such a process is waited
+    for, its seconds move to RUSAGE_CHILDREN: every second is counted once."""
+    total = 0
+    for pid in _descendants(os.getpid())[1:]:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue  # ended (and waited for) since it was listed
+        total += sum(int(f) for f in fields[11:15])  # utime stime cutime cstime (fields 14-17)
+    return total / os.sysconf("SC_CLK_TCK")
+
+
 def _sample_tree() -> None:
     """The largest total resident size of this process and all its descendants (a Lava graph runs one Python
     process per Lava process; a Brian2 standalone binary is one child), and how many processes that was."""

@@ -12,9 +12,8 @@ import logging
 import os
 import resource
 import time
-from pathlib import Path
 
-import common  # noqa: F401  (puts src/ on the path)
+import common  # (also puts src/ on the path)
 
 #: backend name -> compile settings tried first (the backend's defaults if it refuses them)
 SETTINGS = {
@@ -108,21 +107,7 @@ def _cpu() -> float:
     """CPU seconds of this process, of its finished children and of its live descendants (the Brian2
     standalone binary lives as long as the compiled network; Lava's graph runs in worker processes)."""
     ch = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + ch.ru_utime + ch.ru_stime + _live_descendants_cpu()
-
-
-def _live_descendants_cpu() -> float:
-    """CPU seconds of the processes below this one that have not been waited for yet (user and system, their
-    own and that of their waited-for children: fields 14-17 of /proc/PID/stat). Once such a process is waited
-    for, its seconds move to RUSAGE_CHILDREN: every second is counted once."""
-    total = 0
-    for pid in common._descendants(os.getpid())[1:]:
-        try:
-            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue  # ended (and waited for) since it was listed
-        total += sum(int(f) for f in fields[11:15])  # utime stime cutime cstime (fields 14-17)
-    return total / os.sysconf("SC_CLK_TCK")
+    return time.process_time() + ch.ru_utime + ch.ru_stime + common.live_descendants_cpu()
 
 
 class Counting:

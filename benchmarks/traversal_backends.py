@@ -37,6 +37,8 @@ from rankorder.experiments.objects import TRAVERSAL_OBJECTS, dataset  # noqa: E4
 from rankorder.io import write_json  # noqa: E402
 from rankorder.traversal import traversal_network  # noqa: E402
 
+from common import live_descendants_cpu  # noqa: E402  (benchmarks/common.py)
+
 
 def experiment_data(seed: int, sigma: float, train: int, trials: int):
     rng = np.random.default_rng(seed)  # as rankorder.experiments.traversal.evaluate draws them
@@ -63,15 +65,17 @@ def measure(name: str, settings: dict, data) -> dict:
         return run(n, stimulus, **kw)
 
     compiled.run = counting_run
+    live = live_descendants_cpu()
     result = train_and_test(compiled, train_x, train_y, test_x)
     t2 = time.perf_counter()
     k2 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    live = live_descendants_cpu() - live  # a child still running (Brian2's standalone binary)
     pred = result.decisions()
     return {"backend": name, "settings": {k: str(v) for k, v in settings.items()},
             "compile_s": t1 - t0, "run_s": t2 - t1, "total_s": t2 - t0,
             "cpu_s_this_process": time.process_time() - c0,
             "cpu_s_child_processes_compile": (k1.ru_utime + k1.ru_stime) - (k0.ru_utime + k0.ru_stime),
-            "cpu_s_child_processes_run": (k2.ru_utime + k2.ru_stime) - (k1.ru_utime + k1.ru_stime),
+            "cpu_s_child_processes_run": (k2.ru_utime + k2.ru_stime) - (k1.ru_utime + k1.ru_stime) + live,
             "simulated_steps": steps["n"], "steps_per_s": steps["n"] / (t2 - t1),
             "accuracy": float(np.mean(pred == test_y)), "_pred": pred, "_weights": compiled.weights}
 

@@ -173,3 +173,22 @@ def test_predictions_records_the_command_and_its_accuracies(tmp_path):
     row = d["result"]["rows"][0]
     assert got == {(m, arr): (row[m][key]["mean"], 2) for m in ("temporal", "dense")
                    for arr, key in (("held out", "accuracy"), ("seen", "seen_accuracy"))}
+
+
+def test_cpu_counts_a_live_child_once(tmp_path):
+    """benchmarks/harness.py's CPU seconds count a child still running (Brian2's standalone binary lives as long
+    as its compiled network), and count it once after it is waited for."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import harness
+
+    burn = "import sys\nx = 0\nfor i in range(3_000_000): x += i\nprint(1, flush=True)\nsys.stdin.read()"
+    before = harness._cpu()
+    p = subprocess.Popen([sys.executable, "-c", burn], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    p.stdout.readline()
+    live = harness._cpu() - before
+    p.stdin.close()
+    p.wait()
+    p.stdout.close()
+    done = harness._cpu() - before
+    assert live >= 0.05  # the child's loop, while it runs
+    assert abs(done - live) < 0.05 + 0.5 * live  # waited for: moved to RUSAGE_CHILDREN, not counted twice
