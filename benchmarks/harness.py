@@ -13,7 +13,7 @@ import os
 import resource
 import time
 
-import common  # noqa: F401  (puts src/ on the path)
+import common  # (also puts src/ on the path)
 
 #: backend name -> compile settings tried first (the backend's defaults if it refuses them)
 SETTINGS = {
@@ -104,9 +104,10 @@ def compile_network(name: str, network):
 
 
 def _cpu() -> float:
-    """CPU seconds of this process and of its finished children (a Brian2 standalone binary runs as one)."""
+    """CPU seconds of this process, of its finished children and of its live descendants (the Brian2
+    standalone binary lives as long as the compiled network; Lava's graph runs in worker processes)."""
     ch = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + ch.ru_utime + ch.ru_stime
+    return time.process_time() + ch.ru_utime + ch.ru_stime + common.live_descendants_cpu()
 
 
 class Counting:
