@@ -78,7 +78,7 @@ def test_a_failed_execution_ends_the_process_and_the_next_run_starts_another():
 def test_traversal_training_gives_the_reference_weights():
     """scale.py's workload at 8 x 2 (two training traversals per class, teacher bias on): each learning run's
     spikes and weights, and the test's, are the reference's."""
-    from rankorder.experiments.common import add_noise
+    from rankorder.synthetic import add_noise
     from rankorder.experiments.network import train_and_test
     from rankorder.traversal import plastic, traversal_network
 
