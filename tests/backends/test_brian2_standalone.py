@@ -79,8 +79,7 @@ def test_traversal_training_gives_the_reference_weights():
     """scale.py's workload at 8 x 2 (two training traversals per class, teacher bias on): each learning run's
     spikes and weights, and the test's, are the reference's."""
     from rankorder.synthetic import add_noise
-    from rankorder.experiments.network import train_and_test
-    from rankorder.traversal import plastic, traversal_network
+    from rankorder.traversal import plastic, train_and_test, traversal_network
 
     rng = np.random.default_rng(0)
     net = traversal_network(8, 2)
