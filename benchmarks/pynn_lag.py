@@ -22,6 +22,7 @@ import dataclasses
 import json
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,33 @@ def order_one_step_later(net):
     timing the PyNN backend gives the trained traversal network."""
     return dataclasses.replace(net, projections=tuple(
         dataclasses.replace(p, delay=p.delay + 1) if p.name.startswith("order_") else p for p in net.projections))
+
+
+def with_stand_ins(net):
+    """``net`` with the PyNN backend's stand-ins for ``d = 1`` and ``d = 0`` as the reference's ``du``, ``dv``: a
+    current or voltage that should forget at once keeps ``exp(-dt / tau_fast)`` of itself per step (synapse
+    ``exp(-16)`` ~ 1.1e-7, membrane ``exp(-17)``), one that should keep everything loses ``-expm1(-dt / tau_slow)``
+    (~1e-8) per step (translation.py, ``PROFILES``). IF_curr_exp on the grid is then the reference's update with
+    these ``du``, ``dv`` (docs/backends.md), so that, with ``order_one_step_later``, the reference gives
+    NEST's spikes up to rounding. The readout's ``lam`` follows its population's ``dv``."""
+    import math
+
+    from rankorder.backends.pynn import translation as tr
+
+    dt_ms = net.dt * 1e3
+    pops = []
+    for p in net.populations:
+        c = tr.cell(p, dt_ms)
+        if c.swapped:
+            raise ValueError(f"with_stand_ins: {p.name!r} is run swapped on PyNN; not modelled")
+        du = -math.expm1(-dt_ms / c.tau_syn) if p.du in (0.0, 1.0) else p.du
+        dv = -math.expm1(-dt_ms / c.tau_m) if p.dv in (0.0, 1.0) else p.dv
+        pops.append(dataclasses.replace(p, du=du, dv=dv))
+    readout = net.readout
+    if readout is not None:
+        keep = 1.0 - next(p.dv for p in pops if p.name == readout.population)
+        readout = dataclasses.replace(readout, lam=keep ** (readout.contact_period / net.dt))  # checked to 1e-15
+    return dataclasses.replace(net, populations=tuple(pops), readout=readout)
 
 
 def total(result) -> int:
@@ -60,44 +88,124 @@ def compare(late, got) -> dict:
     return out
 
 
-def first_difference(ref, late) -> dict | None:
+def _keys(rows: np.ndarray, steps: int, size: int) -> np.ndarray:
+    return (rows[:, 0] * steps + rows[:, 1]) * size + rows[:, 2]
+
+
+def only_in(a, b, steps: int) -> dict:
+    """Population -> (rows (trial, step, neuron) of ``a`` not in ``b``, rows of ``b`` not in ``a``), for the
+    populations where two results on one clock differ."""
+    out = {}
+    for pop in a.spikes:
+        x, y = a.spikes[pop], b.spikes[pop]
+        if x.shape == y.shape and np.array_equal(x, y):
+            continue
+        size = int(max(x[:, 2].max(initial=0), y[:, 2].max(initial=0))) + 1
+        kx, ky = _keys(x, steps, size), _keys(y, steps, size)
+        out[pop] = (x[~np.isin(kx, ky)], y[~np.isin(ky, kx)])
+    return out
+
+
+def first_difference(ref, late, steps: int) -> dict | None:
     """The first spike, in (trial, step) order, in one of the reference's and the predicted run's results only (the
     two are on the same clock: lengthening order_c moves no spike that reaches the detectors through the gate)."""
     best = None
-    for pop in ref.spikes:
-        a = set(map(tuple, ref.spikes[pop].tolist()))
-        b = set(map(tuple, late.spikes[pop].tolist()))
-        for side, rows in (("reference only", a - b), ("predicted only", b - a)):
-            if rows:
-                first = min(rows)
+    for pop, sides in only_in(ref, late, steps).items():
+        for side, rows in zip(("reference only", "predicted only"), sides):
+            if len(rows):
+                first = min(map(tuple, rows.tolist()))
                 if best is None or first[:2] < (best["trial"], best["step"]):
                     best = {"population": pop, "trial": int(first[0]), "step": int(first[1]),
                             "neuron": int(first[2]), "in": side}
     return best
 
 
-def point(features: int, classes: int, test: int, nest: bool) -> dict:
+def departures(late, si, steps: int) -> dict:
+    """The spikes in which the reference with the stand-ins (``si``) departs from the prediction (``late``): per
+    population, the rows (trial, step, neuron) in one only, and the count per trial (more minus fewer)."""
+    rows, by_trial = {}, {}
+    for pop, (fewer, more) in only_in(late, si, steps).items():
+        rows[pop] = {"only_with_stand_ins": more.tolist(), "only_predicted": fewer.tolist()}
+        for t in more[:, 0].tolist():
+            by_trial[t] = by_trial.get(t, 0) + 1
+        for t in fewer[:, 0].tolist():
+            by_trial[t] = by_trial.get(t, 0) - 1
+    return {"by_population": rows, "net_by_trial": {str(t): n for t, n in sorted(by_trial.items())}}
+
+
+def nest_departures(late, got, steps: int) -> dict:
+    """Population -> the rows (trial, step, neuron) that the PyNN run has and the prediction lacks, and those it
+    lacks, on the prediction's clock (the PyNN steps less the population's lag, the shift of its neurons' first
+    spikes), for the populations where the two differ in count."""
+    out = {}
+    for pop in late.spikes:
+        a, b = late.spikes[pop], got.spikes[pop]
+        if len(a) == len(b) or not len(a) or not len(b):
+            continue
+        lags = [int(b[b[:, 2] == n, 1][0] - a[a[:, 2] == n, 1][0]) for n in np.unique(a[:, 2])[:20]
+                if (b[:, 2] == n).any()]
+        lag = max(set(lags), key=lags.count)
+        later = a.copy()
+        later[:, 1] += lag
+        fewer, more = only_in(types.SimpleNamespace(spikes={pop: later}), types.SimpleNamespace(spikes={pop: b}),
+                              steps + lag)[pop]
+        more[:, 1] -= lag
+        fewer[:, 1] -= lag
+        out[pop] = {"lag": lag, "only_pynn": more.tolist(), "only_predicted": fewer.tolist()}
+    return out
+
+
+def point(features: int, classes: int, test: int, nest: bool, stand_ins: bool = False, trials=None) -> dict:
     from rankorder import backends
+
     from rankorder.conformance.scenarios import traversal_trained
 
     t0 = time.perf_counter()
+    numpy = backends.get("numpy")
     trained, (run,) = traversal_trained(features, classes, test)
+    steps = run["steps"]
     labels = np.repeat(np.arange(classes), test)
-    ref = backends.get("numpy").compile(trained).run(**run)
-    late = backends.get("numpy").compile(order_one_step_later(trained)).run(**run)
-    r = {"features": features, "classes": classes, "test_trials": len(labels),
+    if trials is not None:  # the test trials are independent (each starts from rest): these ones alone, renumbered
+        run = dict(steps=steps, stimulus={k: v[list(trials)] for k, v in run["stimulus"].items()})
+        labels = labels[list(trials)]
+    ref = numpy.compile(trained).run(**run)
+    late_net = order_one_step_later(trained)
+    late = numpy.compile(late_net).run(**run)
+    r = {"features": features, "classes": classes, "test_trials": len(labels), "trials": trials,
          "reference": {"test_spikes": total(ref), "accuracy": float(np.mean(ref.decisions() == labels))},
          "order_one_step_later": {"test_spikes": total(late), "accuracy": float(np.mean(late.decisions() == labels))},
-         "first_difference": first_difference(ref, late), "reference_s": time.perf_counter() - t0}
+         "first_difference": first_difference(ref, late, steps)}
+    del ref
+    predictions = {"order_one_step_later": late}
+    if stand_ins:
+        si = numpy.compile(with_stand_ins(late_net)).run(**run)
+        predictions["with_stand_ins"] = si
+        r["with_stand_ins"] = {"test_spikes": total(si), "accuracy": float(np.mean(si.decisions() == labels)),
+                               **departures(late, si, steps)}
+    r["reference_s"] = time.perf_counter() - t0
     if nest:
         t = time.perf_counter()
         got = backends.get("pynn").compile(trained, simulator="nest", threads=1).run(**run)
-        by_pop = compare(late, got)
         r["pynn_nest"] = {"test_spikes": total(got), "accuracy": float(np.mean(got.decisions() == labels)),
-                          "by_population": by_pop, "equal_up_to_shift": all(v[2] is not None for v in by_pop.values()),
                           "seconds": time.perf_counter() - t}
+        for name, pred in predictions.items():
+            by_pop = compare(pred, got)
+            r["pynn_nest"]["against_" + name] = {
+                "test_spikes": total(pred), "by_population": by_pop,
+                "equal_up_to_shift": all(v[2] is not None for v in by_pop.values())}
+        r["pynn_nest"]["departures_from_order_one_step_later"] = nest_departures(late, got, steps)
     r["measured_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return r
+
+
+def _trials(text: str) -> list[int]:
+    try:
+        out = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--trials must be test trial numbers separated by commas, got {text!r}")
+    if not out or min(out) < 0 or len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f"--trials must be distinct test trial numbers >= 0, got {text!r}")
+    return out
 
 
 def main(argv=None) -> None:
@@ -106,15 +214,28 @@ def main(argv=None) -> None:
     ap.add_argument("--classes", type=int, default=77)
     ap.add_argument("--test", type=int, default=2, help="test traversals per class (scale.py's workload: 2)")
     ap.add_argument("--nest", action="store_true", help="also run the PyNN backend on NEST and compare")
+    ap.add_argument("--stand-ins", action="store_true",
+                    help="also run the prediction with PyNN's stand-ins for d = 0 and d = 1 (with_stand_ins)")
+    ap.add_argument("--trials", type=_trials, default=None,
+                    help="run only these test trials (e.g. 43,53; numbered 0.. in this order in the output)")
+    ap.add_argument("--out", default="pynn_lag", help="results file under benchmarks/results/ (default pynn_lag)")
     a = ap.parse_args(argv)
-    r = point(a.features, a.classes, a.test, a.nest)
+    if a.trials is not None and max(a.trials) >= a.classes * a.test:
+        ap.error(f"--trials: the test has {a.classes * a.test} trials (0..{a.classes * a.test - 1}), got {max(a.trials)}")
+    r = point(a.features, a.classes, a.test, a.nest, a.stand_ins, a.trials)
     r["command"] = "python benchmarks/pynn_lag.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    path = common.RESULTS / "pynn_lag.json"
+    path = common.RESULTS / f"{a.out}.json"
     data = json.loads(path.read_text()) if path.exists() else {}
-    data[f"{a.features}x{a.classes}"] = r
-    common.write("pynn_lag", data)
-    print(json.dumps({k: v for k, v in r.items() if k != "pynn_nest"} | (
-        {"pynn_nest": {k: v for k, v in r["pynn_nest"].items() if k != "by_population"}} if a.nest else {})))
+    key = f"{a.features}x{a.classes}" + ("" if a.trials is None else "_trials_" + ",".join(map(str, a.trials)))
+    data[key] = r
+    common.write(a.out, data)
+    brief = {k: v for k, v in r.items() if k not in ("pynn_nest", "with_stand_ins")}
+    if "with_stand_ins" in r:
+        brief["with_stand_ins"] = {k: v for k, v in r["with_stand_ins"].items() if k != "by_population"}
+    if a.nest:
+        brief["pynn_nest"] = {k: (v if not k.startswith("against_") else v["equal_up_to_shift"])
+                              for k, v in r["pynn_nest"].items()}
+    print(json.dumps(brief))
 
 
 if __name__ == "__main__":
