@@ -38,26 +38,34 @@ def order_one_step_later(net):
         dataclasses.replace(p, delay=p.delay + 1) if p.name.startswith("order_") else p for p in net.projections))
 
 
-def with_stand_ins(net):
+def with_stand_ins(net, which=("du", "dv"), only=None, **profile):
     """``net`` with the PyNN backend's stand-ins for ``d = 1`` and ``d = 0`` as the reference's ``du``, ``dv``: a
     current or voltage that should forget at once keeps ``exp(-dt / tau_fast)`` of itself per step (synapse
     ``exp(-16)`` ~ 1.1e-7, membrane ``exp(-17)``), one that should keep everything loses ``-expm1(-dt / tau_slow)``
-    (~1e-8) per step (translation.py, ``PROFILES``). IF_curr_exp on the grid is then the reference's update with
-    these ``du``, ``dv`` (docs/backends.md), so that, with ``order_one_step_later``, the reference gives
-    NEST's spikes up to rounding. The readout's ``lam`` follows its population's ``dv``."""
+    (~1e-8) per step (translation.py, ``PROFILES["simulator"]``). IF_curr_exp on the grid is then the reference's
+    update with these ``du``, ``dv`` (docs/backends.md), so that, with ``order_one_step_later``, the reference gives
+    NEST's spikes up to rounding. ``which``: the stand-ins modelled (``du``: the synapses', ``dv``: the
+    membranes'); ``only``: the populations whose names start with one of these (all when None); ``profile``:
+    other stand-in time constants (in steps: ``fast_syn``, ``fast_mem``, ``slow_syn``, ``slow_mem``). The
+    readout's ``lam`` follows its population's ``dv``."""
     import math
 
     from rankorder.backends.pynn import translation as tr
 
-    dt_ms = net.dt * 1e3
+    f = {**tr.PROFILES["simulator"], **profile}
+
+    def stand_in(d, kind):
+        return -math.expm1(-1.0 / f[f"fast_{kind}"]) if d >= 1.0 else -math.expm1(-1.0 / f[f"slow_{kind}"])
+
     pops = []
     for p in net.populations:
-        c = tr.cell(p, dt_ms)
-        if c.swapped:
+        if p.reset_interval > 0 and p.dv >= 1.0:
             raise ValueError(f"with_stand_ins: {p.name!r} is run swapped on PyNN; not modelled")
-        du = -math.expm1(-dt_ms / c.tau_syn) if p.du in (0.0, 1.0) else p.du
-        dv = -math.expm1(-dt_ms / c.tau_m) if p.dv in (0.0, 1.0) else p.dv
-        pops.append(dataclasses.replace(p, du=du, dv=dv))
+        if only is None or p.name.startswith(tuple(only)):
+            du = stand_in(p.du, "syn") if "du" in which and p.du in (0.0, 1.0) else p.du
+            dv = stand_in(p.dv, "mem") if "dv" in which and p.dv in (0.0, 1.0) else p.dv
+            p = dataclasses.replace(p, du=du, dv=dv)
+        pops.append(p)
     readout = net.readout
     if readout is not None:
         keep = 1.0 - next(p.dv for p in pops if p.name == readout.population)
@@ -155,7 +163,25 @@ def nest_departures(late, got, steps: int) -> dict:
     return out
 
 
-def point(features: int, classes: int, test: int, nest: bool, stand_ins: bool = False, trials=None) -> dict:
+def nest_run(trained, run, fast_syn=None):
+    """The PyNN backend's run on NEST; ``fast_syn``: with this synapse stand-in (steps) for du = 1 in place of
+    translation.py's (``PROFILES["simulator"]["fast_syn"]``, restored after)."""
+    from rankorder import backends
+    from rankorder.backends.pynn import translation as tr
+
+    profile = tr.PROFILES["simulator"]
+    saved = profile["fast_syn"]
+    if fast_syn is not None:
+        profile["fast_syn"] = fast_syn
+    try:
+        return backends.get("pynn").compile(trained, simulator="nest", threads=1).run(**run)
+    finally:
+        profile["fast_syn"] = saved
+
+
+def point(features: int, classes: int, test: int, nest: bool, stand_ins=None, trials=None, nest_fast_syn=None) -> dict:
+    """``stand_ins``: None, or the keyword arguments of ``with_stand_ins`` for the prediction with stand-ins;
+    ``nest_fast_syn``: the NEST run with this synapse stand-in (steps) in place of translation.py's."""
     from rankorder import backends
 
     from rankorder.conformance.scenarios import traversal_trained
@@ -178,15 +204,15 @@ def point(features: int, classes: int, test: int, nest: bool, stand_ins: bool = 
     del ref
     predictions = {"order_one_step_later": late}
     if stand_ins:
-        si = numpy.compile(with_stand_ins(late_net)).run(**run)
+        si = numpy.compile(with_stand_ins(late_net, **stand_ins)).run(**run)
         predictions["with_stand_ins"] = si
-        r["with_stand_ins"] = {"test_spikes": total(si), "accuracy": float(np.mean(si.decisions() == labels)),
+        r["with_stand_ins"] = {"modelled": stand_ins, "test_spikes": total(si), "accuracy": float(np.mean(si.decisions() == labels)),
                                **departures(late, si, steps)}
     r["reference_s"] = time.perf_counter() - t0
     if nest:
         t = time.perf_counter()
-        got = backends.get("pynn").compile(trained, simulator="nest", threads=1).run(**run)
-        r["pynn_nest"] = {"test_spikes": total(got), "accuracy": float(np.mean(got.decisions() == labels)),
+        got = nest_run(trained, run, nest_fast_syn)
+        r["pynn_nest"] = {"fast_syn": nest_fast_syn, "test_spikes": total(got), "accuracy": float(np.mean(got.decisions() == labels)),
                           "seconds": time.perf_counter() - t}
         for name, pred in predictions.items():
             by_pop = compare(pred, got)
@@ -216,17 +242,36 @@ def main(argv=None) -> None:
     ap.add_argument("--nest", action="store_true", help="also run the PyNN backend on NEST and compare")
     ap.add_argument("--stand-ins", action="store_true",
                     help="also run the prediction with PyNN's stand-ins for d = 0 and d = 1 (with_stand_ins)")
+    ap.add_argument("--stand-ins-of", default="du,dv", help="with --stand-ins: du (synapses), dv (membranes) or both")
+    ap.add_argument("--stand-ins-for", default=None,
+                    help="with --stand-ins: only the populations whose names start with these (e.g. detect_)")
+    ap.add_argument("--fast-syn", type=float, default=None,
+                    help="with --stand-ins: the synapse's fast stand-in in steps (translation.py's: 1/16)")
+    ap.add_argument("--nest-fast-syn", type=float, default=None,
+                    help="with --nest: NEST's synapse stand-in for du = 1 in steps (translation.py's: 1/16)")
     ap.add_argument("--trials", type=_trials, default=None,
                     help="run only these test trials (e.g. 43,53; numbered 0.. in this order in the output)")
     ap.add_argument("--out", default="pynn_lag", help="results file under benchmarks/results/ (default pynn_lag)")
     a = ap.parse_args(argv)
     if a.trials is not None and max(a.trials) >= a.classes * a.test:
         ap.error(f"--trials: the test has {a.classes * a.test} trials (0..{a.classes * a.test - 1}), got {max(a.trials)}")
-    r = point(a.features, a.classes, a.test, a.nest, a.stand_ins, a.trials)
+    which = tuple(a.stand_ins_of.split(","))
+    if not set(which) <= {"du", "dv"}:
+        ap.error(f"--stand-ins-of must be du, dv or du,dv, got {a.stand_ins_of!r}")
+    for name, v in (("--fast-syn", a.fast_syn), ("--nest-fast-syn", a.nest_fast_syn)):
+        if v is not None and not 0 < v:
+            ap.error(f"{name} must be > 0 steps, got {v}")
+    stand_ins = None
+    if a.stand_ins:
+        stand_ins = {"which": list(which), "only": None if a.stand_ins_for is None else a.stand_ins_for.split(",")}
+        if a.fast_syn is not None:
+            stand_ins["fast_syn"] = a.fast_syn
+    r = point(a.features, a.classes, a.test, a.nest, stand_ins, a.trials, a.nest_fast_syn)
     r["command"] = "python benchmarks/pynn_lag.py " + " ".join(argv if argv is not None else sys.argv[1:])
     path = common.RESULTS / f"{a.out}.json"
     data = json.loads(path.read_text()) if path.exists() else {}
-    key = f"{a.features}x{a.classes}" + ("" if a.trials is None else "_trials_" + ",".join(map(str, a.trials)))
+    key = f"{a.features}x{a.classes}" + ("" if a.trials is None else "_trials_" + ",".join(map(str, a.trials))) + (
+        "" if a.nest_fast_syn is None else f"_nest_fast_syn_{a.nest_fast_syn:g}")
     data[key] = r
     common.write(a.out, data)
     brief = {k: v for k, v in r.items() if k not in ("pynn_nest", "with_stand_ins")}
