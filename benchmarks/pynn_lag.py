@@ -41,8 +41,9 @@ def order_one_step_later(net):
 def with_stand_ins(net, which=("du", "dv"), only=None, **profile):
     """``net`` with the PyNN backend's stand-ins for ``d = 1`` and ``d = 0`` as the reference's ``du``, ``dv``: a
     current or voltage that should forget at once keeps ``exp(-dt / tau_fast)`` of itself per step (synapse
-    ``exp(-16)`` ~ 1.1e-7, membrane ``exp(-17)``), one that should keep everything loses ``-expm1(-dt / tau_slow)``
-    (~1e-8) per step (translation.py, ``PROFILES["simulator"]``). IF_curr_exp on the grid is then the reference's
+    ``exp(-100)``, which leaves ``du`` 1.0 exactly, ``exp(-16)`` ~ 1.1e-7 before; membrane ``exp(-17)``), one that
+    should keep everything loses ``-expm1(-dt / tau_slow)`` (~1e-8) per step (translation.py,
+    ``PROFILES["simulator"]``). IF_curr_exp on the grid is then the reference's
     update with these ``du``, ``dv`` (docs/backends.md), so that, with ``order_one_step_later``, the reference gives
     NEST's spikes up to rounding. ``which``: the stand-ins modelled (``du``: the synapses', ``dv``: the
     membranes'); ``only``: the populations whose names start with one of these (all when None); ``profile``:
@@ -204,6 +205,9 @@ def point(features: int, classes: int, test: int, nest: bool, stand_ins=None, tr
     del ref
     predictions = {"order_one_step_later": late}
     if stand_ins:
+        from rankorder.backends.pynn import translation as tr
+
+        stand_ins = {"fast_syn": tr.PROFILES["simulator"]["fast_syn"], **stand_ins}  # recorded as used
         si = numpy.compile(with_stand_ins(late_net, **stand_ins)).run(**run)
         predictions["with_stand_ins"] = si
         r["with_stand_ins"] = {"modelled": stand_ins, "test_spikes": total(si), "accuracy": float(np.mean(si.decisions() == labels)),
@@ -211,6 +215,9 @@ def point(features: int, classes: int, test: int, nest: bool, stand_ins=None, tr
     r["reference_s"] = time.perf_counter() - t0
     if nest:
         t = time.perf_counter()
+        from rankorder.backends.pynn import translation as tr
+
+        nest_fast_syn = tr.PROFILES["simulator"]["fast_syn"] if nest_fast_syn is None else nest_fast_syn
         got = nest_run(trained, run, nest_fast_syn)
         r["pynn_nest"] = {"fast_syn": nest_fast_syn, "test_spikes": total(got), "accuracy": float(np.mean(got.decisions() == labels)),
                           "seconds": time.perf_counter() - t}
@@ -222,6 +229,35 @@ def point(features: int, classes: int, test: int, nest: bool, stand_ins=None, tr
         r["pynn_nest"]["departures_from_order_one_step_later"] = nest_departures(late, got, steps)
     r["measured_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return r
+
+
+def cells(fast_syn_values, row: str = "pynn-nest") -> dict:
+    """A PyNN row's cells of the conformance matrix with each synapse stand-in of ``fast_syn_values`` (None:
+    translation.py's): grade and errors per cell, to see what another stand-in changes elsewhere. pynn-nest: every
+    scenario but the sized ones, and the random networks of the matrix's seeds; pynn-brian2 (slow): the small
+    scenarios (``make test``'s)."""
+    from rankorder.backends.pynn import translation as tr
+    from rankorder.conformance import matrix, scenarios
+
+    (name, cfg), = [(n, c) for n, c in matrix.configurations(["pynn"]) if c.id == row]
+    seeds = matrix.RANDOM_SEEDS if row == "pynn-nest" else ()
+    built = {f"random(seed={s}, plastic={p})": scenarios.random_network(s, p) for s in seeds for p in (False, True)}
+    names = [s for s in scenarios.ALL if s not in scenarios.SIZED] if row == "pynn-nest" else list(scenarios.SMALL)
+    profile = tr.PROFILES["simulator"]
+    saved = profile["fast_syn"]
+    out = {}
+    for fast_syn in fast_syn_values:
+        profile["fast_syn"] = saved if fast_syn is None else fast_syn
+        try:
+            row_cells = {}
+            for scen in names + list(built):
+                cell = matrix.run_cell(name, cfg, "random" if scen in built else scen, built.get(scen))
+                row_cells[scen] = {"grade": cell.grade, "declared": cell.declared,
+                             "errors": {k: v for k, v in cell.errors.items() if k != "spikes_by_population"}}
+        finally:
+            profile["fast_syn"] = saved
+        out[str(profile["fast_syn"] if fast_syn is None else fast_syn)] = row_cells
+    return out
 
 
 def _trials(text: str) -> list[int]:
@@ -246,13 +282,24 @@ def main(argv=None) -> None:
     ap.add_argument("--stand-ins-for", default=None,
                     help="with --stand-ins: only the populations whose names start with these (e.g. detect_)")
     ap.add_argument("--fast-syn", type=float, default=None,
-                    help="with --stand-ins: the synapse's fast stand-in in steps (translation.py's: 1/16)")
+                    help="with --stand-ins: the synapse's fast stand-in in steps (translation.py's: 1/100; 1/16 before)")
     ap.add_argument("--nest-fast-syn", type=float, default=None,
-                    help="with --nest: NEST's synapse stand-in for du = 1 in steps (translation.py's: 1/16)")
+                    help="with --nest: NEST's synapse stand-in for du = 1 in steps (translation.py's: 1/100; 1/16 before)")
     ap.add_argument("--trials", type=_trials, default=None,
                     help="run only these test trials (e.g. 43,53; numbered 0.. in this order in the output)")
     ap.add_argument("--out", default="pynn_lag", help="results file under benchmarks/results/ (default pynn_lag)")
+    ap.add_argument("--cells", type=float, nargs="*", default=None, metavar="FAST_SYN",
+                    help="instead: the pynn-nest row's conformance cells with translation.py's synapse stand-in and "
+                         "with each of these (steps), written to benchmarks/results/OUT.json under 'cells'")
+    ap.add_argument("--row", default="pynn-nest", choices=("pynn-nest", "pynn-brian2"), help="with --cells: the row")
     a = ap.parse_args(argv)
+    if a.cells is not None:
+        r = {"row": a.row, "cells": cells([None] + a.cells, a.row), "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+             "command": "python benchmarks/pynn_lag.py " + " ".join(argv if argv is not None else sys.argv[1:])}
+        common.write(a.out, r)
+        for value, row in r["cells"].items():
+            print(value, {k: (v["grade"], v["errors"].get("spikes_differ")) for k, v in row.items()})
+        return
     if a.trials is not None and max(a.trials) >= a.classes * a.test:
         ap.error(f"--trials: the test has {a.classes * a.test} trials (0..{a.classes * a.test - 1}), got {max(a.trials)}")
     which = tuple(a.stand_ins_of.split(","))

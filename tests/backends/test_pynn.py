@@ -304,19 +304,23 @@ def test_trained_traversal_test_is_the_reference_with_order_one_step_later(simul
             assert len(got.spikes[pop]) == len(ref.spikes[pop]), pop
 
 
-def test_fast_synapse_stand_in_keeps_a_residual_that_fires_a_neuron_just_below_threshold():
-    """The stand-in for du = 1 (tau_syn = dt/16) keeps exp(-16) ~ 1.1e-7 of a current for a further step: a neuron
-    with a slow membrane that the reference leaves 2e-8 below threshold fires on NEST, as in the reference with
-    that du (``with_stand_ins``, docs/backends.md, "The trained traversal network": the 18 spikes at 77 x 64)."""
+def test_fast_synapse_stand_in_leaves_no_residual_that_fires_a_neuron_just_below_threshold():
+    """The stand-in for du = 1 keeps exp(-100) of a current for a further step: a neuron with a slow membrane that
+    the reference leaves 2e-8 below threshold stays silent on NEST. At dt/16 (the stand-in before) it kept exp(-16)
+    ~ 1.1e-7 and fired, as the reference with that du does (``with_stand_ins``; docs/backends.md, "The trained
+    traversal network": the 18 spikes at 77 x 64)."""
     lag = _pynn_lag()
+    _backend()
     dv, first = 2.0 ** -12, 0.6
     second = 1.0 - first * (1 - dv) - 2e-8  # the reference's v after the second input: 1 - 2e-8 (vth 1)
     net = Network((LIF("d", 1, du=1.0, dv=dv, vth=1.0),), (SpikeInput("in", 2),),
                   (Projection("w", "in", "d", "all_to_all", np.array([[first], [second]])),))
     stim = np.zeros((1, 12, 2), dtype=bool)
     stim[0, 2, 0] = stim[0, 3, 1] = True
-    ref = REFERENCE.compile(net).run(12, {"in": stim})
-    modelled = REFERENCE.compile(lag.with_stand_ins(net)).run(12, {"in": stim})
-    got = _backend().compile(net, simulator="nest").run(12, {"in": stim})
+    run = dict(steps=12, stimulus={"in": stim})
+    ref = REFERENCE.compile(net).run(**run)
     assert len(ref.spikes["d"]) == 0
-    assert got.spike_set() == modelled.spike_set() and len(got.spikes["d"]) == 1
+    assert lag.nest_run(net, run).spike_set() == ref.spike_set()
+    before = lag.nest_run(net, run, fast_syn=1 / 16)
+    assert before.spike_set() == REFERENCE.compile(lag.with_stand_ins(net, fast_syn=1 / 16)).run(**run).spike_set()
+    assert len(before.spikes["d"]) == 1

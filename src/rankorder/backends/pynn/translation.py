@@ -12,8 +12,9 @@ weights are scaled by ``1 / P21`` and the bias by ``1 / P20`` -- except that
 the voltage lags the current by one step: each PyNN neuron answers one step
 later than the reference's. ``d = 1`` (no memory) and ``d = 0`` (no decay)
 have no finite time constant; they get the fast and slow ones of a profile
-(``PROFILES``: for NEST and Brian2, memory ``exp(-16)`` ~ 1e-7 per step and
-decay ~ 1e-8 per step; for sPyNNaker's fixed point, coarser ones).
+(``PROFILES``: for NEST and Brian2, a synapse's memory ``exp(-100)`` ~ 4e-44
+per step, a membrane's ``exp(-17)`` ~ 4e-8, decay ~ 1e-8 per step; for
+sPyNNaker's fixed point, coarser ones).
 
 A population with ``reset_interval`` needs its memory cleared on schedule;
 NEST cannot set a synaptic current, only ``V_m``. When ``dv = 1``
@@ -34,11 +35,15 @@ import numpy as np
 
 CM = 1.0            # nF at v_scale 1; any value works, weights and currents scale with it
 #: time constants (in steps) standing in for d = 1 (fast) and d = 0 (slow), synapse and membrane (they must
-#: differ: iaf_psc_exp needs tau_m != tau_syn). "simulator": memory exp(-16) ~ 1e-7 and decay ~ 1e-8 per
-#: step (NEST, Brian2: double precision). "spinnaker": sPyNNaker holds parameters in 16.15 fixed point
+#: differ: iaf_psc_exp needs tau_m != tau_syn). "simulator" (NEST, Brian2: double precision): a synapse keeps
+#: exp(-100) ~ 4e-44 of its current for a further step, below the rounding of any voltage it reaches (at dt/16
+#: its exp(-16) ~ 1.1e-7 fired 18 detector spikes the reference does not in the 77 x 64 traversal test,
+#: docs/backends.md); a membrane keeps exp(-17) ~ 4e-8 (a dv = 1 neuron's voltage at the grid point is what its
+#: current gave within the step: with a membrane as fast as the synapse P21 would vanish); decay ~ 1e-8 per
+#: step. "spinnaker": sPyNNaker holds parameters in 16.15 fixed point
 #: (|x| < 65536) and weights in 16 bits, so fast = dt/2 (memory exp(-2) ~ 0.14 per step) and slow = 1000 dt
 #: (decay 1e-3 per step): an approximation the bundle declares (docs/deploy.md).
-PROFILES = {"simulator": dict(fast_syn=1 / 16, fast_mem=1 / 17, slow_syn=1e8, slow_mem=1.1e8),
+PROFILES = {"simulator": dict(fast_syn=1 / 100, fast_mem=1 / 17, slow_syn=1e8, slow_mem=1.1e8),
             "spinnaker": dict(fast_syn=1 / 2, fast_mem=1 / 2.2, slow_syn=1e3, slow_mem=1.1e3)}
 
 
