@@ -9,10 +9,17 @@ runs it on scale.py's data and workload (seed 0, two training and ``--test`` tes
 ``--nest``, runs the PyNN backend on NEST too and compares the two spike by spike (each population's spikes equal
 up to one constant shift of steps, the reported lag).
 
+``--stand-ins`` also runs that prediction with the PyNN stand-ins for ``d = 0`` and ``d = 1`` as the reference's
+``du``, ``dv`` (``with_stand_ins``) and lists the spikes in which it departs; ``--trials`` runs a subset of the test
+trials (each starts from rest, on both sides); ``--cells`` compares a PyNN row's conformance cells under two
+synapse stand-ins.
+
     python benchmarks/pynn_lag.py --features 64 --classes 77          # the prediction at 77 x 64 (~2 min, 8 GB)
     python benchmarks/pynn_lag.py --features 32 --classes 10 --nest   # and NEST's test, compared (~1 min)
+    python benchmarks/pynn_lag.py --features 64 --classes 77 --stand-ins --nest --trials 0,4 --out pynn_lag_64x77_nest
 
-Output: benchmarks/results/pynn_lag.json, one entry per size (``FxC``), kept across runs.
+Output: benchmarks/results/pynn_lag.json (or ``--out``), one entry per size (``FxC``, with the trials and NEST's
+stand-in when given), kept across runs.
 """
 
 from __future__ import annotations
