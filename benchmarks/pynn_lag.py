@@ -81,6 +81,15 @@ def with_stand_ins(net, which=("du", "dv"), only=None, **profile):
     return dataclasses.replace(net, populations=tuple(pops), readout=readout)
 
 
+def every_projection_one_step_later(net):
+    """``net`` with every projection out of a population (not an input) one step longer: each PyNN neuron answering
+    one step after the reference's, in the reference's terms, on every path. On ``traversal_small`` this is PyNN's
+    timing spike for spike (tests/backends/test_pynn.py)."""
+    inputs = {i.name for i in net.inputs}
+    return dataclasses.replace(net, projections=tuple(
+        dataclasses.replace(p, delay=p.delay + 1) if p.pre not in inputs else p for p in net.projections))
+
+
 def total(result) -> int:
     return int(sum(len(s) for s in result.spikes.values()))
 

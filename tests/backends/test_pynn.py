@@ -304,6 +304,27 @@ def test_trained_traversal_test_is_the_reference_with_order_one_step_later(simul
             assert len(got.spikes[pop]) == len(ref.spikes[pop]), pop
 
 
+def test_small_traversal_is_the_reference_with_every_projection_one_step_later():
+    """The declared departure on ``traversal_small`` (training and test, on NEST): against the reference `previous`
+    fires more spikes; against the reference run of the same network with every projection out of a population one
+    step longer, every population's spikes are equal, trial, neuron and count, up to one constant shift each, and
+    the learned weights equal to 1e-12."""
+    lag = _pynn_lag()
+    net, runs = scenarios.traversal_small()
+    compiled = _backend().compile(net, simulator="nest")
+    got = [compiled.run(**r) for r in runs]
+    late_net = REFERENCE.compile(lag.every_projection_one_step_later(net))
+    late = [late_net.run(**r) for r in runs]
+    ref_net = REFERENCE.compile(net)
+    ref = [ref_net.run(**r) for r in runs]
+    for a, b in zip(late, got):
+        by_pop = lag.compare(a, b)
+        assert all(shift is not None for _, _, shift in by_pop.values()), by_pop
+    assert all(np.allclose(late_net.weights[k], compiled.weights[k], rtol=0, atol=1e-12) for k in late_net.weights)
+    # not vacuous: against the reference itself `previous` fires more spikes on NEST
+    assert sum(len(r.spikes["previous"]) for r in got) > sum(len(r.spikes["previous"]) for r in ref)
+
+
 def test_fast_synapse_stand_in_leaves_no_residual_that_fires_a_neuron_just_below_threshold():
     """The stand-in for du = 1 keeps exp(-100) of a current for a further step: a neuron with a slow membrane that
     the reference leaves 2e-8 below threshold stays silent on NEST. At dt/16 (the stand-in before) it kept exp(-16)

@@ -41,6 +41,15 @@ TRAINED = Deviation("fail", "on PyNN a previous-packet spike reaches the detecto
                             "one rank slot earlier is not counted; the spikes are the reference's with every "
                             "order_c one step longer (docs/backends.md)")
 
+#: the small trained traversal (training and test): paths of different length converge (tick -> hold against
+#: coinc -> hold, and the previous-packet path against the gate), so the per-neuron lag changes which inputs
+#: coincide; `previous` fires 17 more spikes on NEST. Measured: every population's spikes are those of the reference
+#: with every projection out of a population one step longer, spike for spike (tests/backends/test_pynn.py)
+SMALL_TRAVERSAL = Deviation("fail", "converging paths of different length (tick -> hold and coinc -> hold; previous "
+                                    "and gate -> detect_c): the per-neuron lag changes which inputs coincide; the "
+                                    "spikes are the reference's with every projection from a population one step "
+                                    "longer (docs/backends.md)")
+
 #: a single population fed by inputs only: the one-step lag is compensated exactly
 EXACT_ONE_LAYER = Deviation("exact", "one population fed by inputs only: the reported lag is compensated exactly")
 
@@ -58,13 +67,14 @@ DECLARATION = Declaration(
         Configuration("pynn-nest", {"simulator": "nest"}, "statistical", TOLERANCES, quick="small", lag_per_layer=1,
                       sizes={"quick": (8, 2, 1), "full": (32, 10, 2)},
                       deviations={"single_lif": EXACT_ONE_LAYER, "periodic_reset": EXACT_ONE_LAYER, "random": RANDOM,
-                                  "traversal_trained": TRAINED,
+                                  "traversal_trained": TRAINED, "traversal_small": SMALL_TRAVERSAL,
                                   "refractory_and_reset": Deviation(
                           "refused", "NEST can clear only the voltage: a reset population needs du = 1 or dv = 1, "
                           "and this scenario's has du = 0, dv = 0.5")}),
         Configuration("pynn-brian2", {"simulator": "brian2"}, "statistical", TOLERANCES, quick="small",
                       lag_per_layer=1, sizes={"quick": None, "full": (16, 2, 2)},
                       deviations={"single_lif": EXACT_ONE_LAYER, "random": RANDOM, "traversal_trained": TRAINED,
+                                  "traversal_small": SMALL_TRAVERSAL,
                                   "stdp_pairs": Deviation(
                           "exact", "one layer fed by inputs, and Brian2 pairs at the reference's intervals"),
                           "refractory_and_reset": Deviation(
