@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from tbp.monty.frameworks.models.sensor_modules import CameraSM
 
-from rankorder.monty import features as F
+from rankorder.monty import features as packet_features
 
 PACKET = "rank_times"
 ONSET = "packet_step"
@@ -32,7 +32,7 @@ class RankOrderSM(CameraSM):
         self._steps += 1
         feats = percept.non_morphological_features
         if feats is not None and {"principal_curvatures", "principal_curvatures_log", "hsv"} <= feats.keys():
-            x = F.patch_vector(feats["principal_curvatures"], feats["principal_curvatures_log"], feats["hsv"])
-            feats[PACKET] = F.packet(x)
+            x = packet_features.patch_vector(feats["principal_curvatures"], feats["principal_curvatures_log"], feats["hsv"])
+            feats[PACKET] = packet_features.packet(x)
             feats[ONSET] = float(self._steps)
         return percept
