@@ -32,7 +32,8 @@ class RankOrderSM(CameraSM):
         self._steps += 1
         feats = percept.non_morphological_features
         if feats is not None and {"principal_curvatures", "principal_curvatures_log", "hsv"} <= feats.keys():
-            x = packet_features.patch_vector(feats["principal_curvatures"], feats["principal_curvatures_log"], feats["hsv"])
+            x = packet_features.patch_vector(feats["principal_curvatures"], feats["principal_curvatures_log"],
+                                             feats["hsv"])
             feats[PACKET] = packet_features.packet(x)
             feats[ONSET] = float(self._steps)
         return percept
