@@ -10,8 +10,11 @@ memory for the first time (``first_test_run_s``); the others reuse its workspace
 - ``scale_77x64``: the traversal network at 77 classes x 64 features, 2 training and 2 test traversals per
   class, drawn as benchmarks/scale.py draws them (154 test trials).
 
-Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (best ``threads=1`` wall over best
-``threads=2`` wall), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
+Records wall and CPU seconds of every repeat, the best of each, ``speedup`` (the median over repeats of
+``threads=1`` wall over the ``threads=2`` wall of the run right after it: the two alternate, so each pair sees
+the same machine), ``speedup_best`` (best ``threads=1`` wall over best ``threads=2`` wall: on this shared
+machine it moved between 1.09 and 1.94 over six runs of the same code, where the paired median stayed within
+1.69-1.86), ``speedup_over_one_block``, whether decisions and every population's spikes are identical
 in all three, the load average before and after, and then, in separate runs on the C loop, the CPU
 milliseconds of each part of a run on one thread and on two (``cpu_ms_per_part``: benchmarks/run_parts.py). Writes benchmarks/results/reference_batch.json (a part run alone replaces only its key).
 
@@ -25,6 +28,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -112,7 +116,9 @@ def measure(name: str, repeats: int, engine: str = "auto", classes: int = 77) ->
             "blocks": {"threads_1": C_BLOCKS(1), "threads_2": C_BLOCKS(2), "one_block": 1},
             "first_test_run_s": runs["threads_1"][0]["wall_s"], "train_s": train_s, "repeats": repeats,
             **{v: {"best_wall_s": best[v], "runs": runs[v]} for v in VARIANTS},
-            "speedup": best["threads_1"] / best["threads_2"],
+            "speedup": statistics.median(a["wall_s"] / b["wall_s"]
+                                         for a, b in zip(runs["threads_1"], runs["threads_2"])),
+            "speedup_best": best["threads_1"] / best["threads_2"],
             "speedup_over_one_block": best["one_block"] / best["threads_2"],
             "identical_decisions": same_decisions, "identical_spikes": same_spikes,
             "decided": int(np.sum(want[1] >= 0)), "spikes": int(sum(len(s) for s in want[0].values())),
