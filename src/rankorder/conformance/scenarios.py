@@ -13,7 +13,8 @@ from rankorder.backends.numpy import BACKEND
 from rankorder.conformance.grading import activity
 from rankorder.model import LIF, STDP, Network, Projection, SpikeInput
 from rankorder.synthetic import TRAVERSAL_OBJECTS, add_noise, dataset
-from rankorder.traversal import teacher_bias, test_stimulus, train_and_test, training_stimulus, traversal_network
+from rankorder.traversal import (teacher_bias, test_stimulus, train, train_and_test, training_stimulus,
+                                 traversal_network)
 
 
 def _spike_raster(steps: int, n: int, spikes: list[tuple[int, int]], trials: int = 1) -> np.ndarray:
@@ -101,9 +102,7 @@ def traversal_trained(features: int = 8, classes: int = 2, test_per_class: int =
     train_x = add_noise(np.repeat(base, 2, axis=0), 0.05, "feature", rng)
     test_x = add_noise(np.repeat(base, test_per_class, axis=0), 0.05, "feature", rng)
     trainer = BACKEND.compile(net)
-    for c in range(classes):
-        stim, steps = training_stimulus(net, train_x[2 * c:2 * c + 2])
-        trainer.run(steps, stim, learning=True, bias=teacher_bias(net, c))
+    train(trainer, train_x, np.repeat(np.arange(classes), 2))
     trained = net.with_weights(trainer.weights)
     stim, steps = test_stimulus(trained, test_x)
     return trained, [dict(steps=steps, stimulus=stim)]

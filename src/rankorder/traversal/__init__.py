@@ -44,8 +44,8 @@ test batch).
 from rankorder.traversal.network import population_sizes, traversal_network, with_leaking_latches
 from rankorder.traversal.parameters import TraversalParams, detector, params_of, plastic
 from rankorder.traversal.stimuli import check_onsets, jittered_onsets, test_stimulus, training_stimulus
-from rankorder.traversal.training import teacher_bias, train_and_test
+from rankorder.traversal.training import teacher_bias, train, train_and_test
 
 __all__ = ["TraversalParams", "check_onsets", "detector", "jittered_onsets", "params_of", "plastic",
-           "population_sizes", "teacher_bias", "test_stimulus", "train_and_test", "training_stimulus",
+           "population_sizes", "teacher_bias", "test_stimulus", "train", "train_and_test", "training_stimulus",
            "traversal_network", "with_leaking_latches"]

@@ -22,24 +22,33 @@ def teacher_bias(net: Network, cls: int) -> dict[str, np.ndarray]:
     return {**out, "teach": teach, "flush": np.full(1, -SILENT)}
 
 
-def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
-                   training: list | None = None, train_onsets=None, test_onsets=None):
-    """Train ``compiled`` (a compiled traversal network) class by class, then run the test batch.
+def train(compiled, train_x: np.ndarray, train_y: np.ndarray, training: list | None = None, train_onsets=None):
+    """Train ``compiled`` (a compiled traversal network) class by class: one learning run per class, over its
+    traversals ``train_x[train_y == c]``, with that class's teacher on.
 
     ``training``, if given, receives the learning runs' Results in order.
-    ``train_onsets`` / ``test_onsets`` (traversals, contacts), seconds: when
-    each contact arrives (default: the regular contact period).
+    ``train_onsets`` (traversals, contacts), seconds: when each contact
+    arrives (default: the regular contact period).
     """
     net = compiled.network
     if train_onsets is not None:  # refused before any run, with the traversal's index among all of them
         check_onsets(net, train_onsets, len(train_x), "training traversal")
-    if test_onsets is not None:
-        check_onsets(net, test_onsets, len(test_x), "test traversal")
     for c in range(params_of(net).n_classes):
         class_onsets = None if train_onsets is None else np.asarray(train_onsets)[train_y == c]
         stim, steps = training_stimulus(net, train_x[train_y == c], class_onsets)
         result = compiled.run(steps, stim, learning=True, bias=teacher_bias(net, c))
         if training is not None:
             training.append(result)
+
+
+def train_and_test(compiled, train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray,
+                   training: list | None = None, train_onsets=None, test_onsets=None):
+    """:func:`train` ``compiled``, then run the test batch ``test_x`` (``test_onsets`` as ``train_onsets``)."""
+    net = compiled.network
+    if train_onsets is not None:  # both refused before any run, the training's first (train checks it again)
+        check_onsets(net, train_onsets, len(train_x), "training traversal")
+    if test_onsets is not None:
+        check_onsets(net, test_onsets, len(test_x), "test traversal")
+    train(compiled, train_x, train_y, training, train_onsets)
     stim, steps = test_stimulus(net, test_x, test_onsets)
     return compiled.run(steps, stim, learning=False)
