@@ -38,11 +38,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 
+def one_step_later(net, which):
+    """``net`` with every projection ``p`` for which ``which(p)`` holds one step longer."""
+    return dataclasses.replace(net, projections=tuple(
+        dataclasses.replace(p, delay=p.delay + 1) if which(p) else p for p in net.projections))
+
+
 def order_one_step_later(net):
     """``net`` with every order projection (previous -> detect_c) one step longer: the reference's form of the
     timing the PyNN backend gives the trained traversal network."""
-    return dataclasses.replace(net, projections=tuple(
-        dataclasses.replace(p, delay=p.delay + 1) if p.name.startswith("order_") else p for p in net.projections))
+    return one_step_later(net, lambda p: p.name.startswith("order_"))
 
 
 def with_stand_ins(net, which=("du", "dv"), only=None, **profile):
@@ -86,8 +91,7 @@ def every_projection_one_step_later(net):
     one step after the reference's, in the reference's terms, on every path. On ``traversal_small`` this is PyNN's
     timing spike for spike (tests/backends/test_pynn.py)."""
     inputs = {i.name for i in net.inputs}
-    return dataclasses.replace(net, projections=tuple(
-        dataclasses.replace(p, delay=p.delay + 1) if p.pre not in inputs else p for p in net.projections))
+    return one_step_later(net, lambda p: p.pre not in inputs)
 
 
 def total(result) -> int:
