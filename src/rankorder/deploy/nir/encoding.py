@@ -80,24 +80,19 @@ def _per_neuron(p, x: float) -> np.ndarray:
     return np.full(p.bias.size, x)
 
 
-def _to_synapse(p, dt: float) -> dict[str, np.ndarray]:
-    steps = 1.0 / nonzero_decay(p.du)
-    return dict(tau_syn=_per_neuron(p, steps) * dt, w_in=_per_neuron(p, steps))
+def _decay_row(decay: str, tau: str, gain: str, how: str) -> Row:
+    """The row of a decay per step ``decay`` (``du`` or ``dv``): NIR's time constant ``tau = dt / decay`` and input
+    gain factor ``gain = 1 / decay`` (``decay = 0``: ``NO_DECAY``)."""
 
+    def to_nir(p, dt: float) -> dict[str, np.ndarray]:
+        steps = 1.0 / nonzero_decay(getattr(p, decay))
+        return {tau: _per_neuron(p, steps) * dt, gain: _per_neuron(p, steps)}
 
-def _from_synapse(f: Fields, dt: float, name: str) -> dict:
-    du = decay_of(f["tau_syn"], dt)
-    return dict(du=du, gain=(f["w_in"], nonzero_decay(du)))
+    def from_nir(f: Fields, dt: float, name: str) -> dict:
+        d = decay_of(f[tau], dt)
+        return {decay: d, "gain": (f[gain], nonzero_decay(d))}
 
-
-def _to_membrane(p, dt: float) -> dict[str, np.ndarray]:
-    steps = 1.0 / nonzero_decay(p.dv)
-    return dict(tau_mem=_per_neuron(p, steps) * dt, r=_per_neuron(p, steps))
-
-
-def _from_membrane(f: Fields, dt: float, name: str) -> dict:
-    dv = decay_of(f["tau_mem"], dt)
-    return dict(dv=dv, gain=(f["r"], nonzero_decay(dv)))
+    return Row(decay, (tau, gain), to_nir, from_nir, how)
 
 
 def _from_reset(f: Fields, dt: float, name: str) -> dict:
@@ -110,8 +105,8 @@ def _from_reset(f: Fields, dt: float, name: str) -> dict:
 
 #: model parameter -> NIR CubaLIF fields, both ways (documented in docs/deploy.md)
 TABLE = (
-    Row("du", ("tau_syn", "w_in"), _to_synapse, _from_synapse, "tau_syn = dt / du, w_in = 1 / du (du = 0: NO_DECAY)"),
-    Row("dv", ("tau_mem", "r"), _to_membrane, _from_membrane, "tau_mem = dt / dv, r = 1 / dv (dv = 0: NO_DECAY)"),
+    _decay_row("du", "tau_syn", "w_in", "tau_syn = dt / du, w_in = 1 / du (du = 0: NO_DECAY)"),
+    _decay_row("dv", "tau_mem", "r", "tau_mem = dt / dv, r = 1 / dv (dv = 0: NO_DECAY)"),
     Row("bias", ("v_leak",),
         lambda p, dt: dict(v_leak=np.asarray(p.bias, float) / nonzero_decay(p.dv)),
         lambda f, dt, name: dict(bias=f["v_leak"] * nonzero_decay(decay_of(f["tau_mem"], dt))),
