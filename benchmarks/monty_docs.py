@@ -1,6 +1,7 @@
-"""Rewrite docs/monty.md's generated tables from benchmarks/results/monty/protocol.json.
+"""Rewrite docs/monty.md's generated tables from benchmarks/results/monty/protocol.json and monty_cost.json.
 
     python benchmarks/monty_docs.py            # after `rankorder monty benchmark ... --out benchmarks/results/monty`
+                                               # and benchmarks/monty_cost.py
 """
 
 from __future__ import annotations
@@ -19,11 +20,19 @@ def block(protocol: Path = ROOT / "benchmarks" / "results" / "monty" / "protocol
     return summary.markdown(json.loads(protocol.read_text()))
 
 
+def side_by_side(cost: Path = ROOT / "benchmarks" / "results" / "monty_cost.json") -> str:
+    return summary.side_by_side(json.loads(cost.read_text()))
+
+
+def replace(text: str, begin: str, end: str, new: str) -> str:
+    start, stop = text.index(begin), text.index(end) + len(end)
+    return text[:start] + new + text[stop:]
+
+
 def main() -> int:
     docs = ROOT / "docs" / "monty.md"
-    text = docs.read_text()
-    start, end = text.index(summary.BEGIN), text.index(summary.END) + len(summary.END)
-    docs.write_text(text[:start] + block() + text[end:])
+    text = replace(docs.read_text(), summary.BEGIN, summary.END, block())
+    docs.write_text(replace(text, summary.SIDE_BEGIN, summary.SIDE_END, side_by_side()))
     print(f"wrote {docs}")
     return 0
 

@@ -234,3 +234,24 @@ def markdown(result: dict) -> str:
                       "The paper's predictions, per arm (`rankorder.monty.verdicts`):", "",
                       verdicts.table(result.get("verdicts", {})), "Cost:", "", cost_table(result) if result["arms"] else "",
                       "The packet model (`train-packet`):", "", model_table(result.get("packet_model", {})), END])
+
+
+SIDE_BEGIN = "<!-- side-by-side cost: generated from benchmarks/results/monty_cost.json -->"
+SIDE_END = "<!-- end of side-by-side cost -->"
+
+
+def side_by_side(cost: dict) -> str:
+    """docs/monty.md's block of ``benchmarks/monty_cost.py``: each arm and stock run at the same time on the same
+    episodes; CPU per Monty step (episodes only), its ratio, and the per-episode ratio with the protocol's steps."""
+    rows = [SIDE_BEGIN, "", f"`{cost['command']}` ({cost['objects']} episodes per run, {cost['started']} to "
+            f"{cost['finished']}):", "",
+            "| arm | CPU ms per Monty step | stock's, at the same time | / stock | Monty steps per episode / stock "
+            "(the protocol's, then) | CPU per episode / stock | both runs give the protocol's episodes |",
+            "|---|---|---|---|---|---|---|"]
+    for arm, a in cost["arms"].items():
+        mine, stock = a["runs"][arm], a["runs"]["stock"]
+        same = "yes" if mine["same_as_protocol"] and stock["same_as_protocol"] else "**no**"
+        rows.append(f"| {arm} | {mine['cpu_ms_per_monty_step']:.1f} | {stock['cpu_ms_per_monty_step']:.1f} | "
+                    f"{a['per_step_vs_stock']:.2f} | {a['protocol_steps_per_episode_vs_stock']:.2f} | "
+                    f"{a['per_episode_vs_stock']:.2f} | {same} |")
+    return "\n".join(rows + ["", SIDE_END])
