@@ -224,6 +224,7 @@ def model_table(model: dict) -> str:
     return "\n".join(rows) + "\n"
 
 
+COST_HEADING = "Cost, over each arm's chunks as they ran, hours apart (\"Cost, side by side\" below compares the arms):"
 BEGIN, END = "<!-- protocol tables: generated from benchmarks/results/monty/protocol.json -->", "<!-- end of protocol tables -->"
 
 
@@ -232,7 +233,8 @@ def markdown(result: dict) -> str:
     state = "complete" if result["complete"] else f"partial: {result['tasks']['done']} of {result['tasks']['total']} tasks"
     return "\n".join([BEGIN, "", f"Run {state}.", "", table(result),
                       "The paper's predictions, per arm (`rankorder.monty.verdicts`):", "",
-                      verdicts.table(result.get("verdicts", {})), "Cost:", "", cost_table(result) if result["arms"] else "",
+                      verdicts.table(result.get("verdicts", {})), COST_HEADING, "",
+                      cost_table(result) if result["arms"] else "",
                       "The packet model (`train-packet`):", "", model_table(result.get("packet_model", {})), END])
 
 
