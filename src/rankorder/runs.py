@@ -171,13 +171,13 @@ def staging(final: str | Path, lock: str | Path | None = None) -> Iterator[Path]
     with locked(final.parent if lock is None else lock):
         remove_partials(final)
         try:
-            tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
-        except OSError as e:
-            raise RankorderError(f"cannot write {str(final)!r}: {e.strerror}") from None
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)
-        try:
+            try:
+                tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
+            except OSError as e:
+                raise RankorderError(f"cannot write {str(final)!r}: {e.strerror}") from None
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o777 & ~umask)
             yield tmp
             old = None
             if final.exists():
@@ -188,7 +188,9 @@ def staging(final: str | Path, lock: str | Path | None = None) -> Iterator[Path]
             if old is not None:
                 shutil.rmtree(old, ignore_errors=True)
         except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
+            # under the lock every partial sibling is this run's: also one whose mkdtemp a signal cut short
+            for partial in final.parent.glob(f".{final.name}.partial-*"):
+                shutil.rmtree(partial, ignore_errors=True)
             raise
 
 

@@ -138,6 +138,27 @@ def test_staging_leaves_nothing_when_interrupted(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
+@pytest.mark.parametrize("where", ["in mkdtemp, after its mkdir", "between mkdtemp and the yield"])
+def test_staging_leaves_nothing_when_a_signal_comes_as_the_partial_folder_is_made(tmp_path, monkeypatch, where):
+    """A SIGTERM (KeyboardInterrupt here) once the partial folder exists and before the run gets it: as when a
+    signal is sent on seeing the folder appear (tests/reliability/test_signals.py)."""
+    final = tmp_path / "run"
+    if where.startswith("in mkdtemp"):
+        real = runs.tempfile.mkdtemp
+
+        def mkdtemp(**kw):
+            real(**kw)
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(runs.tempfile, "mkdtemp", mkdtemp)
+    else:
+        monkeypatch.setattr(runs.os, "chmod", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
+    with pytest.raises(KeyboardInterrupt):
+        with runs.staging(final):
+            pytest.fail("the run got the folder")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_builtin_profiles_cite_every_figure():
     profs = {p.name: p for p in energy.builtin_profiles()}
     assert set(profs) == {"loihi", "truenorth", "spinnaker1_system", "spinnaker1_incremental", "cpu_dense"}
