@@ -26,7 +26,7 @@ from rankorder.errors import RankorderError
 from rankorder.monty import diagnostics, meshes, summary, tasks
 
 FULL = {"exploration_steps": 100, "max_eval_steps": 50}
-QUICK = {"exploration_steps": 15, "max_eval_steps": 15}
+QUICK = {"exploration_steps": 10, "max_eval_steps": 10}
 STANDARD_NOISE = 0.002   # m: Monty's location noise (camera_surf_noise_raw1)
 NOISE_LEVELS = (STANDARD_NOISE, 0.005, 0.01)
 
