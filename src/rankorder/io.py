@@ -113,3 +113,24 @@ def read_json(path: str | os.PathLike, what: str) -> Any:
         size = 0  # read_text says why
     budget.check(f"reading {what} {str(Path(path))!r} ({budget.human(size)})", JSON_EXPANSION * size)
     return parse_json(read_text(path, what), f"{what} {str(Path(path))!r}")
+
+
+def check_out_dir(out: str | Path, option: str = "--out") -> Path:
+    """``out`` if it is, or can become, a directory this user can write; else one line naming it."""
+    from rankorder.errors import RankorderError
+
+    if str(out).strip() == "":
+        raise RankorderError(f"{option} must name a directory, got ''")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise RankorderError(f"{option} {str(out)!r} exists and is not a directory")
+    probe = out
+    while not probe.exists():
+        if probe.is_symlink():
+            raise RankorderError(f"{option} {str(out)!r}: {str(probe)!r} is a broken symbolic link")
+        probe = probe.parent
+    if not probe.is_dir():
+        raise RankorderError(f"{option} {str(out)!r} cannot be created: {str(probe)!r} is not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise RankorderError(f"{option} {str(out)!r} is not writable (no write permission on {str(probe)!r})")
+    return out

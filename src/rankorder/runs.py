@@ -67,25 +67,6 @@ def network_from(path: str | Path) -> Network:
     return load(path)
 
 
-def check_out_dir(out: str | Path, option: str = "--out") -> Path:
-    """``out`` if it is, or can become, a directory this user can write; else one line naming it."""
-    if str(out).strip() == "":
-        raise RankorderError(f"{option} must name a directory, got ''")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise RankorderError(f"{option} {str(out)!r} exists and is not a directory")
-    probe = out
-    while not probe.exists():
-        if probe.is_symlink():
-            raise RankorderError(f"{option} {str(out)!r}: {str(probe)!r} is a broken symbolic link")
-        probe = probe.parent
-    if not probe.is_dir():
-        raise RankorderError(f"{option} {str(out)!r} cannot be created: {str(probe)!r} is not a directory")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise RankorderError(f"{option} {str(out)!r} is not writable (no write permission on {str(probe)!r})")
-    return out
-
-
 _held: set[str] = set()
 
 
@@ -131,7 +112,7 @@ _created: list[Path] = []
 
 def claim(out: str | Path) -> Path:
     """Check ``out`` and hold :func:`locked` on it until :func:`release` (the CLI: for the whole command)."""
-    out = check_out_dir(out)
+    out = io.check_out_dir(out)
     missing = [p for p in [out, *out.parents] if not p.exists()]
     _claims.enter_context(locked(out))
     _created.extend(missing)  # deepest first

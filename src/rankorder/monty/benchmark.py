@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from rankorder import io
 from rankorder.errors import RankorderError
 from rankorder.monty import diagnostics, meshes, summary, tasks
 
@@ -119,17 +120,17 @@ def run(s: Spec, out: Path, scheduler: str | None = None, workers: int = 2, prog
     """Run every task not done yet (``summarise_only``: none) and write the summary of what is done."""
     from rankorder.cluster import client as cluster_client
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = io.check_out_dir(out)
     todo = plan(s, meshes.build(s.objects))
     records = {t["dir"]: tasks.done(out, t) for t in todo}
-    pending = [t for t in todo if records[t["dir"]] is None]
+    pending = [] if summarise_only else [t for t in todo if records[t["dir"]] is None]
+    client, cluster = cluster_client(scheduler, workers, processes=True) if pending else (None, None)
+    out.mkdir(parents=True, exist_ok=True)
     bar = _bar(sum(_episodes(t) for t in todo), progress)
     bar.update(sum(_episodes(t) for t in todo if records[t["dir"]] is not None))
-    if pending and not summarise_only:
+    if pending:
         from distributed import as_completed
 
-        client, cluster = cluster_client(scheduler, workers, processes=True)
         futures = {}
         try:
             trained = {}
@@ -160,9 +161,9 @@ def run(s: Spec, out: Path, scheduler: str | None = None, workers: int = 2, prog
     result = summary.summarise({**asdict(s), "noise_standard": STANDARD_NOISE}, todo, records)
     if (out / "train-packet" / "pretrained" / "model.pt").is_file():
         result["packet_model"] = diagnostics.packet_model(out / "train-packet" / "pretrained" / "model.pt")
-    tasks.write_json(out / "protocol.json", result)
-    (out / "table.md").write_text(summary.table(result))
-    summary.figure(result, out / "monty.png")
+    io.write_json(out / "protocol.json", result)
+    io.write_text(out / "table.md", summary.table(result))
+    io.atomic_write(out / "monty.png", lambda p: summary.figure(result, p))
     return result
 
 

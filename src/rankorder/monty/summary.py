@@ -200,7 +200,7 @@ def figure(result: dict, path: Path) -> None:
         ax2.legend(fontsize=8)
     fig.suptitle(f"Monty's 10distinctobj protocol on {len(result['objects'])} objects")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, format="png", dpi=120)
     plt.close(fig)
 
 

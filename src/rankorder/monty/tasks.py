@@ -17,9 +17,10 @@ import json
 import os
 import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
+
+from rankorder import io
 
 CORRECT = ("correct", "correct_mlh")
 
@@ -41,15 +42,6 @@ def eval_rotations(seed: int, n: int) -> list[list[float]]:
 
     euler = np.random.RandomState(seed).uniform(0, 360, (n, 3))
     return [[round(float(a), 3) for a in r] for r in euler]
-
-
-def write_json(path: Path, obj) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=2)
-        f.write("\n")
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
 
 
 def done(out: Path, task: dict) -> dict | None:
@@ -126,5 +118,5 @@ def execute(task: dict, out: str, *after) -> dict:
               "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if task["kind"] == "eval":
         record["episodes"] = episodes(d / "eval_stats.csv", list(experiments.TRACES), task)
-    write_json(d / "done.json", record)
+    io.write_json(d / "done.json", record)
     return record
