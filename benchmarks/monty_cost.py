@@ -122,11 +122,9 @@ def main(argv=None) -> int:
         print(f"{arm}: {per_step:.2f}x stock per Monty step, {steps:.2f}x its steps per episode, "
               f"{per_step * steps:.2f}x per episode", flush=True)
     result["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    fd, tmp = tempfile.mkstemp(dir=args.out.parent, prefix=f".{args.out.name}.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(result, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, args.out)
+    from rankorder import io
+
+    io.write_json(args.out, result)
     print(f"wrote {args.out}")
     return 0
 
