@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -34,6 +35,9 @@ def test_quick_protocol_prints_every_key_and_resumes(tmp_path, child_env):
     pm = result["packet_model"]
     assert set(pm["lambdas"]) == set(result["objects"]) and any(abs(v - 0.5) > 1e-9 for v in pm["lambdas"].values())
     assert set(pm["silent_fraction"]) >= {"k1+", "shape", "red"} and "self_identification" in pm
+    # every task rendered in its worker's own thread, and says so
+    assert {json.loads(p.read_text())["render_threads"] for p in out.rglob("done.json")} == \
+        {os.environ.get("LP_NUM_THREADS", "0")}
     # a rerun reuses every task and gives the same table
     table = (out / "table.md").read_text()
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("done.json")}

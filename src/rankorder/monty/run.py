@@ -15,6 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Mesa's llvmpipe renders in the calling thread, as OMP_NUM_THREADS=1 keeps one thread per worker process; with a
+# worker per core, its default (a rasterizer thread per CPU) only contends: 1.5-7.5 % more CPU for the same episodes
+# (benchmarks/monty_render_threads.py). Mesa reads it when the first GL context is made, after this import.
+os.environ.setdefault("LP_NUM_THREADS", "0")
 
 SM = "experiment.config.monty_config.sensor_modules.sensor_module_0"
 LM = "experiment.config.monty_config.learning_modules.learning_module_0"

@@ -115,7 +115,8 @@ def execute(task: dict, out: str, *after) -> dict:
     with quiet(d / "monty.log"):
         cpu = monty_run.run(cfg)
     record = {"task": task, "cpu_s": cpu, "wall_s": time.time() - t0,
-              "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+              "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+              "render_threads": os.environ.get("LP_NUM_THREADS")}
     if task["kind"] == "eval":
         record["episodes"] = episodes(d / "eval_stats.csv", list(experiments.TRACES), task)
     io.write_json(d / "done.json", record)
