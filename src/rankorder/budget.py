@@ -30,6 +30,10 @@ NEURON_BYTES = 64
 #: (--trials 400) of peak RSS, 46 KiB per test traversal; rounded up
 SIMULATED_TRAVERSAL_BYTES = 48 * 1024
 
+#: bytes per local worker process of `rankorder monty benchmark`: a protocol worker peaked at 1.07 GB of RSS
+#: (VmHWM of both workers of `--protocol 10distinctobj`, evaluating with the trained models); rounded up
+MONTY_WORKER_BYTES = 5 * 2**28
+
 #: name -> (upper bound, why). A count above its bound is refused before any work.
 LIMITS: dict[str, tuple[int, str]] = {
     "trials": (10**6, "test traversals per object; 10^6 already takes hours"),
@@ -75,6 +79,11 @@ def set_limit(size: str | None) -> None:
     """The ``--max-memory`` override (None: the machine's available memory)."""
     global _override
     _override = None if size is None else parse_size(size)
+
+
+def override() -> int | None:
+    """The ``--max-memory`` limit in bytes, if one is set for this command."""
+    return _override
 
 
 def available() -> int:

@@ -55,3 +55,14 @@ def test_sigterm_stops_the_monty_interpreter_too(tmp_path):
         assert not stat.exists() or stat.read_text().split()[2] == "Z"  # gone (or a zombie waiting to be reaped)
     finally:
         p.kill()
+
+
+def test_max_memory_reaches_the_monty_interpreter(tmp_path):
+    fake = tmp_path / "python"
+    fake.write_text(f"#!/bin/sh\necho \"$RANKORDER_MAX_MEMORY\" > {tmp_path / 'limit'}\n")
+    fake.chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k != "RANKORDER_MAX_MEMORY"}
+    r = subprocess.run([sys.executable, "-m", "rankorder", "--max-memory", "3G", "monty", "benchmark"],
+                       capture_output=True, text=True, env={**env, "RANKORDER_MONTY_PYTHON": str(fake)}, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "limit").read_text().strip() == str(3 * 2**30)

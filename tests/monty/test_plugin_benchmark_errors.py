@@ -2,6 +2,7 @@
 
 import pytest
 
+from rankorder import cluster
 from rankorder.monty.__main__ import main
 
 BASE = ["benchmark", "--protocol", "10distinctobj", "--arms", "stock", "--seeds", "1", "--quick", "--no-progress"]
@@ -63,3 +64,22 @@ def test_a_summary_that_fails_as_its_figure_is_drawn_leaves_the_previous_files_w
     assert main([*BASE, "--summarise-only", "--out", str(out)]) == 130
     assert {p.name: p.read_bytes() for p in out.iterdir()}["monty.png"] == before["monty.png"]
     assert sorted(p.name for p in out.iterdir()) == sorted(before)
+
+
+def test_local_workers_that_would_not_fit_in_memory_are_refused_before_any_start(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("RANKORDER_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("RANKORDER_MAX_MEMORY", "2G")
+
+    def no_cluster(*a, **kw):
+        raise AssertionError("a cluster was started")
+
+    monkeypatch.setattr(cluster, "client", no_cluster)
+    out = tmp_path / "out"
+    assert main([*BASE, "--workers", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["rankorder: error: --workers 2: 2 local Monty worker processes at about 1.25 GiB each needs an "
+                   "estimated 2.5 GiB, more than the 2 GiB of available memory (rankorder --max-memory SIZE overrides)"]
+    assert not out.exists()
+    # nothing is refused when nothing is to run
+    monkeypatch.setenv("RANKORDER_MAX_MEMORY", "1.3G")
+    assert main([*BASE, "--workers", "2", "--summarise-only", "--out", str(out)]) == 0

@@ -17,6 +17,7 @@ from pathlib import Path
 import typer
 
 import rankorder
+from rankorder import budget
 from rankorder.errors import RankorderError
 
 SRC = Path(rankorder.__file__).resolve().parents[1]
@@ -37,6 +38,8 @@ def run_in_monty(args: list[str]) -> int:
     env["PYTHONPATH"] = os.pathsep.join([str(SRC)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     env.setdefault("MUJOCO_GL", "egl")
     env.setdefault("RANKORDER_CACHE", str(REPO / ".cache"))
+    if budget.override() is not None:  # rankorder --max-memory SIZE monty ...: the limit holds in there too
+        env["RANKORDER_MAX_MEMORY"] = str(budget.override())
     child = subprocess.Popen([str(monty_python()), "-m", "rankorder.monty", *args], env=env)
     try:
         return child.wait()

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from rankorder import io
+from rankorder import budget, io
 from rankorder.errors import RankorderError
 from rankorder.monty import diagnostics, meshes, summary, tasks
 
@@ -124,6 +124,9 @@ def run(s: Spec, out: Path, scheduler: str | None = None, workers: int = 2, prog
     todo = plan(s, meshes.build(s.objects))
     records = {t["dir"]: tasks.done(out, t) for t in todo}
     pending = [] if summarise_only else [t for t in todo if records[t["dir"]] is None]
+    if pending and scheduler is None:
+        budget.check(f"--workers {workers}: {workers} local Monty worker processes at about "
+                     f"{budget.human(budget.MONTY_WORKER_BYTES)} each", workers * budget.MONTY_WORKER_BYTES)
     client, cluster = cluster_client(scheduler, workers, processes=True) if pending else (None, None)
     out.mkdir(parents=True, exist_ok=True)
     bar = _bar(sum(_episodes(t) for t in todo), progress)
