@@ -1,4 +1,4 @@
-"""Atomic file writes: a reader never sees a half-written file."""
+"""Atomic file writes (a reader never sees a half-written file), checked reads, and checked output directories."""
 
 from __future__ import annotations
 
