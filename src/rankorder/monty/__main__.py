@@ -18,14 +18,22 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def _on_sigterm(signum, frame):
-    raise Terminated
+def _stop(exc: type[BaseException]):
+    """The first Ctrl-C or SIGTERM stops the run; the signals after it are ignored, so they do not cut off the
+    cleanup it started (closing Dask's cluster). A terminal's Ctrl-C and a process group's SIGTERM reach this
+    interpreter twice: once directly, once passed on by ``rankorder monty``. SIGKILL still stops it at once."""
+    def handler(signum, frame):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        raise exc
+    return handler
 
 
 def main(argv: list[str] | None = None) -> int:
     """Exit codes as the main CLI's: 0 done, 2 a user's mistake, 130 interrupted, 143 terminated (finished tasks
     keep their files, the Dask tasks still queued are cancelled)."""
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    signal.signal(signal.SIGTERM, _stop(Terminated))
+    signal.signal(signal.SIGINT, _stop(KeyboardInterrupt))
     try:
         return _main(argv)
     except Terminated:
