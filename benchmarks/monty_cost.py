@@ -39,6 +39,54 @@ CHUNK = "eval/{arm}/noise0.002/seed0/rot0"
 KEYS = ("object", "result", "matching_steps", "monty_steps", "rotation_error_deg")
 
 
+def now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+
+def parser(description: str, arms: str, objects: int, out: str, objects_help: str) -> argparse.ArgumentParser:
+    """The options every benchmarks/monty_*.py script shares: ``--arms``, ``--objects``, ``--protocol``, ``--out``."""
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--arms", default=arms)
+    ap.add_argument("--objects", type=int, default=objects, help=objects_help)
+    ap.add_argument("--protocol", type=Path, default=PROTOCOL, help="the protocol's OUT (trained models, chunks)")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / out)
+    return ap
+
+
+def parse(ap: argparse.ArgumentParser, argv) -> argparse.Namespace:
+    args = ap.parse_args(argv)
+    if not 1 <= args.objects <= 10:
+        ap.error(f"--objects must be 1-10 (a chunk has 10 episodes), got {args.objects}")
+    return args
+
+
+def as_the_workers() -> None:
+    """This process's threads and GL as the protocol's workers have them."""
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def record(script: str, **fields) -> dict:
+    """A result's head: the command that made it (as run from the repository), ``fields``, its start."""
+    return {"command": " ".join([".venv-monty/bin/python", f"benchmarks/{script}", *sys.argv[1:]]), **fields,
+            "started": now(), "arms": {}}
+
+
+def write(result: dict, out: Path) -> int:
+    from rankorder import io
+
+    result["finished"] = now()
+    io.write_json(out, result)
+    print(f"wrote {out}")
+    return 0
+
+
+def protocol_episodes(protocol: Path, arm: str, objects: int) -> list[dict]:
+    """The protocol's own record of the chunk's first ``objects`` episodes of ``arm``, as a run here returns them."""
+    return [{k: e[k] for k in KEYS} for e in chunk(protocol, arm)["episodes"][:objects]]
+
+
 def chunk(protocol: Path, arm: str) -> dict:
     f = protocol / CHUNK.format(arm=arm) / "done.json"
     if not f.is_file():
@@ -86,32 +134,23 @@ def side_by_side(protocol: Path, arm: str, objects: int) -> dict:
     out = {}
     for a, r in runs.items():
         steps = sum(e["monty_steps"] for e in r["episodes"])
-        expected = [{k: e[k] for k in KEYS} for e in chunk(protocol, a)["episodes"][:objects]]
         out[a] = {**r, "monty_steps": steps, "cpu_ms_per_monty_step": 1000 * r["episodes_cpu_s"] / steps,
-                  "same_as_protocol": r["episodes"] == expected}
+                  "same_as_protocol": r["episodes"] == protocol_episodes(protocol, a, objects)}
     return out
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--arms", default="packet,packet-stdp,packet-stdp-lambda,latency,all")
-    ap.add_argument("--objects", type=int, default=5, help="episodes per run: the chunk's first N objects")
-    ap.add_argument("--protocol", type=Path, default=PROTOCOL, help="the protocol's OUT (trained models, chunks)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "monty_cost.json")
+    ap = parser(__doc__, "packet,packet-stdp,packet-stdp-lambda,latency,all", 5, "monty_cost.json",
+                "episodes per run: the chunk's first N objects")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--scratch", type=Path, help=argparse.SUPPRESS)
-    args = ap.parse_args(argv)
-    if not 1 <= args.objects <= 10:
-        ap.error(f"--objects must be 1-10 (a chunk has 10 episodes), got {args.objects}")
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):  # as the protocol's workers
-        os.environ.setdefault(var, "1")
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    args = parse(ap, argv)
+    as_the_workers()
     if args.child:
         print(json.dumps(child(args.protocol, args.child, args.objects, args.scratch)))
         return 0
     summary = json.loads((args.protocol / "protocol.json").read_text())["arms"]
-    result = {"command": " ".join([".venv-monty/bin/python", "benchmarks/monty_cost.py", *sys.argv[1:]]), "objects": args.objects,
-              "chunk": CHUNK, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "arms": {}}
+    result = record("monty_cost.py", objects=args.objects, chunk=CHUNK)
     for arm in args.arms.split(","):
         runs = side_by_side(args.protocol, arm, args.objects)
         per_step = runs[arm]["cpu_ms_per_monty_step"] / runs["stock"]["cpu_ms_per_monty_step"]
@@ -121,13 +160,7 @@ def main(argv=None) -> int:
                                "per_episode_vs_stock": per_step * steps}
         print(f"{arm}: {per_step:.2f}x stock per Monty step, {steps:.2f}x its steps per episode, "
               f"{per_step * steps:.2f}x per episode", flush=True)
-    result["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    from rankorder import io
-
-    io.write_json(args.out, result)
-    print(f"wrote {args.out}")
-    return 0
-
+    return write(result, args.out)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -18,17 +18,15 @@ Output: benchmarks/results/monty_render_threads.json (``--out``).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from monty_cost import KEYS, PROTOCOL, ROOT, chunk  # noqa: E402
+from monty_cost import parse, parser, protocol_episodes, record, write  # noqa: E402
 
 SETTINGS = {"own thread": "0", "Mesa's default": str(os.cpu_count())}
 
@@ -49,7 +47,7 @@ def side_by_side(protocol: Path, arm: str, objects: int) -> dict:
             if p.returncode != 0:
                 raise SystemExit(f"monty_render_threads: the {name!r} run of {arm!r} failed (exit {p.returncode})")
             runs[name] = json.loads(stdout.strip().splitlines()[-1])
-    expected = [{k: e[k] for k in KEYS} for e in chunk(protocol, arm)["episodes"][:objects]]
+    expected = protocol_episodes(protocol, arm, objects)
     for name, r in runs.items():
         r.update(lp_num_threads=SETTINGS[name], same_as_protocol=r["episodes"] == expected)
     return {"runs": runs,
@@ -57,27 +55,13 @@ def side_by_side(protocol: Path, arm: str, objects: int) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--arms", default="packet,stock")
-    ap.add_argument("--objects", type=int, default=3, help="episodes per run: the chunk's first N objects")
-    ap.add_argument("--protocol", type=Path, default=PROTOCOL, help="the protocol's OUT (trained models, chunks)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "monty_render_threads.json")
-    args = ap.parse_args(argv)
-    if not 1 <= args.objects <= 10:
-        ap.error(f"--objects must be 1-10 (a chunk has 10 episodes), got {args.objects}")
-    result = {"command": " ".join([".venv-monty/bin/python", "benchmarks/monty_render_threads.py", *sys.argv[1:]]),
-              "cpus": os.cpu_count(), "objects": args.objects,
-              "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "arms": {}}
+    args = parse(parser(__doc__, "packet,stock", 3, "monty_render_threads.json",
+                        "episodes per run: the chunk's first N objects"), argv)
+    result = record("monty_render_threads.py", cpus=os.cpu_count(), objects=args.objects)
     for arm in args.arms.split(","):
         result["arms"][arm] = side_by_side(args.protocol, arm, args.objects)
         print(f"{arm}: own thread {result['arms'][arm]['own_thread_vs_default']:.3f}x Mesa's default CPU", flush=True)
-    result["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    from rankorder import io
-
-    io.write_json(args.out, result)
-    print(f"wrote {args.out}")
-    return 0
-
+    return write(result, args.out)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -20,15 +20,13 @@ Output: benchmarks/results/monty_shadow.json (``--out``).
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from monty_cost import KEYS, PROTOCOL, ROOT, chunk, child  # noqa: E402
+from monty_cost import as_the_workers, child, parse, parser, protocol_episodes, record, write  # noqa: E402
 
 KINDS = ("colour", "depth", "colour_without_shadow")
 
@@ -82,10 +80,9 @@ def measure(protocol: Path, arm: str, objects: int, totals: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix="monty-shadow-") as tmp:
         r = child(protocol, arm, objects, Path(tmp))
     steps = sum(e["monty_steps"] for e in r["episodes"])
-    expected = [{k: e[k] for k in KEYS} for e in chunk(protocol, arm)["episodes"][:objects]]
     changed = totals["pixels_the_shadow_changes"]
     return {
-        "episodes": r["episodes"], "same_as_protocol": r["episodes"] == expected, "monty_steps": steps,
+        "episodes": r["episodes"], "same_as_protocol": r["episodes"] == protocol_episodes(protocol, arm, objects), "monty_steps": steps,
         "episodes_cpu_s": r["episodes_cpu_s"], "cpu_ms_per_monty_step": 1000 * r["episodes_cpu_s"] / steps,
         "shadow_size": sorted(totals["shadow_size"]), "lights_casting_shadows": sorted(totals["lights_casting_shadows"]),
         "renders": {k: {"count": totals[k][0], "cpu_ms_each": 1000 * totals[k][1] / totals[k][0] if totals[k][0]
@@ -100,24 +97,16 @@ def measure(protocol: Path, arm: str, objects: int, totals: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--arms", default="stock,packet")
-    ap.add_argument("--objects", type=int, default=2, help="episodes per arm: the chunk's first N objects")
+    ap = parser(__doc__, "stock,packet", 2, "monty_shadow.json", "episodes per arm: the chunk's first N objects")
     ap.add_argument("--every", type=int, default=10, help="render every N-th colour image without the shadow too")
-    ap.add_argument("--protocol", type=Path, default=PROTOCOL, help="the protocol's OUT (trained models, chunks)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "monty_shadow.json")
-    args = ap.parse_args(argv)
-    if not 1 <= args.objects <= 10:
-        ap.error(f"--objects must be 1-10 (a chunk has 10 episodes), got {args.objects}")
+    args = parse(ap, argv)
     if args.every < 1:
         ap.error(f"--every must be >= 1, got {args.every}")
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):  # as the protocol's workers
-        os.environ.setdefault(var, "1")
-    from rankorder.monty import run  # noqa: F401  (the workers' MUJOCO_GL and LP_NUM_THREADS)
+    as_the_workers()
+    from rankorder.monty import run  # noqa: F401  (the workers' LP_NUM_THREADS)
 
     totals = timed_renders(args.every)
-    result = {"command": " ".join([".venv-monty/bin/python", "benchmarks/monty_shadow.py", *sys.argv[1:]]),
-              "objects": args.objects, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "arms": {}}
+    result = record("monty_shadow.py", objects=args.objects)
     for arm in args.arms.split(","):
         a = result["arms"][arm] = measure(args.protocol, arm, args.objects, totals)
         ms = {k: v["cpu_ms_each"] for k, v in a["renders"].items()}
@@ -127,13 +116,7 @@ def main(argv=None) -> int:
               f"{100 * a['renders_share_of_episode_cpu']:.0f} % of the CPU; the shadow changed "
               f"{px['renders_with_a_changed_pixel']} of {px['renders_compared']} colour images compared; "
               f"same as the protocol: {a['same_as_protocol']}", flush=True)
-    result["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    from rankorder import io
-
-    io.write_json(args.out, result)
-    print(f"wrote {args.out}")
-    return 0
-
+    return write(result, args.out)
 
 if __name__ == "__main__":
     sys.exit(main())
