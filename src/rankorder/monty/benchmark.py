@@ -7,7 +7,7 @@ without noise, evaluation at random rotations (drawn per seed as Monty's
 training-pose check (``base_config_10distinctobj_surf_agent``: stock
 evaluated at the training rotations, no noise) guards the objects and
 budgets. A noise sweep reruns seed 0 of every arm at further location-noise
-levels.
+levels, arm by arm.
 
 Layout of ``OUT``: ``train-<training>/`` (Monty's saved model in
 ``pretrained/``), ``eval/<arm>/noise<level>/seed<s>/rot<r>/`` and
@@ -108,9 +108,9 @@ def plan(s: Spec, data_path: Path) -> list[dict]:
         for a in s.arms:
             evals(a, seed, tasks.eval_rotations(seed, s.eval_rotations), f"eval/{a}/noise{STANDARD_NOISE}/seed{seed}",
                   STANDARD_NOISE, 50 - seed, "protocol")
-    for level in s.noise_levels[1:]:
-        for a in s.arms:
-            evals(a, 0, tasks.eval_rotations(0, s.eval_rotations), f"eval/{a}/noise{level}/seed0", level, 10,
+    for i, a in enumerate(s.arms):  # arm by arm, so that each arm's H2 verdict comes as soon as it can
+        for level in s.noise_levels[1:]:
+            evals(a, 0, tasks.eval_rotations(0, s.eval_rotations), f"eval/{a}/noise{level}/seed0", level, 50 - s.seeds - i,
                   f"noise{level}")
     return out
 
@@ -129,8 +129,8 @@ def run(s: Spec, out: Path, scheduler: str | None = None, workers: int = 2, prog
                      f"{budget.human(budget.MONTY_WORKER_BYTES)} each", workers * budget.MONTY_WORKER_BYTES)
     client, cluster = cluster_client(scheduler, workers, processes=True) if pending else (None, None)
     out.mkdir(parents=True, exist_ok=True)
-    bar = _bar(sum(_episodes(t) for t in todo), progress)
-    bar.update(sum(_episodes(t) for t in todo if records[t["dir"]] is not None))
+    bar = _bar(sum(_episodes(t) for t in todo), sum(_episodes(t) for t in todo if records[t["dir"]] is not None),
+               progress)
     if pending:
         from distributed import as_completed
 
@@ -174,10 +174,10 @@ def _episodes(task: dict) -> int:
     return len(task["objects"]) * len(task["rotations"])
 
 
-def _bar(total: int, enabled: bool):
+def _bar(total: int, done: int, enabled: bool):
     import os
 
     from tqdm import tqdm
 
     stream = os.fdopen(os.dup(2), "w", buffering=1)
-    return tqdm(total=total, unit="episode", file=stream, disable=not enabled, dynamic_ncols=True)
+    return tqdm(total=total, initial=done, unit="episode", file=stream, disable=not enabled, dynamic_ncols=True)
