@@ -89,3 +89,21 @@ def test_the_docs_block_shows_every_verdict():
     result = _result({"stock": _arm(stock_rule), "packet": _arm(lambda s, r, o: 2)})
     text = verdicts.table(result["verdicts"])
     assert text.count("**supports**") == 2 and "| packet |" in text
+
+
+def test_each_arm_is_paired_with_its_parent_the_arm_its_one_change_is_made_on():
+    plus_one = lambda s, r, o: 6 if r % 2 == 0 or o == "o0" else None  # noqa: E731  (right on o0 at every rotation)
+    result = _result({"stock": _arm(stock_rule), "packet": _arm(plus_one), "packet-stdp": _arm(plus_one),
+                      "latency": _arm(lambda s, r, o: None)})
+    arms = result["arms"]
+    assert "paired_vs_parent" not in arms["stock"]
+    assert arms["packet"]["paired_vs_parent"]["parent"] == "stock"
+    pv = arms["packet-stdp"]["paired_vs_parent"]         # identical to its parent: no discordant pair at all
+    assert pv["parent"] == "packet" and (pv["arm_only"], pv["parent_only"], pv["p"], pv["difference"]) == (0, 0, 1.0, 0.0)
+    assert arms["packet-stdp"]["paired_vs_stock"]["arm_only"] == 15          # o0's odd rotations, 3 seeds
+    lat = arms["latency"]["paired_vs_parent"]
+    assert lat["parent"] == "stock" and (lat["arm_only"], lat["parent_only"]) == (0, 150)
+    assert lat["difference"] == -0.5 and lat["difference_ci95_objects"] == [-0.5, -0.5]
+    result["spec"].update(train_rotations=6, exploration_steps=100, eval_rotations=10, seeds=3, max_eval_steps=50)
+    table = summary.table(result)
+    assert "| packet-stdp | evidence: normalised STDP alignment added to Monty's | packet | +0.0 |" in table

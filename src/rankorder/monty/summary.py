@@ -18,8 +18,16 @@ from rankorder.monty import stats, verdicts
 CONTACTS = 8   # the paper's H1: dense Monty's accuracy after 8 contacts
 
 
-def arm_summary(eps: list[dict], base: list[dict], cpu_s: float, max_steps: int, target: float) -> dict:
+def paired(eps: list[dict], base: list[dict]) -> dict:
+    """An arm against another on their common episodes: exact McNemar, the accuracy difference and its 95 %
+    interval resampling objects."""
     pa, pb = stats.paired(eps, base)
+    return {**stats.mcnemar([e["correct"] for e in pa], [e["correct"] for e in pb]), "episodes": len(pa),
+            "difference": stats.accuracy(pa) - stats.accuracy(pb),
+            "difference_ci95_objects": stats.bootstrap(pa, pb, lambda x, y: stats.accuracy(x) - stats.accuracy(y))}
+
+
+def arm_summary(eps: list[dict], base: list[dict], cpu_s: float, max_steps: int, target: float) -> dict:
     acc_curve = stats.curve(eps, max_steps)
     ends = {}
     for e in eps:
@@ -30,9 +38,7 @@ def arm_summary(eps: list[dict], base: list[dict], cpu_s: float, max_steps: int,
     return {
         "accuracy": stats.accuracy(eps), "episodes": len(eps),
         "accuracy_per_seed": {str(s): stats.accuracy([e for e in eps if e["seed"] == s]) for s in seeds},
-        "paired_vs_stock": {**stats.mcnemar([e["correct"] for e in pa], [e["correct"] for e in pb]), "episodes": len(pa),
-                            "difference": stats.accuracy(pa) - stats.accuracy(pb),
-                            "difference_ci95_objects": stats.bootstrap(pa, pb, lambda x, y: stats.accuracy(x) - stats.accuracy(y))},
+        "paired_vs_stock": paired(eps, base),
         "rotation_error_deg": {"median": float(np.median(rot)) if rot else None,
                                "mean": float(np.mean(rot)) if rot else None, "episodes": len(rot)},
         "matching_steps": float(np.mean([e["matching_steps"] for e in eps])),
@@ -75,6 +81,12 @@ def summarise(spec: dict, todo: list[dict], records: dict[str, dict | None]) -> 
     target = stats.curve(base, max_steps)[min(CONTACTS, max_steps)] if base else None
     arms = {a: arm_summary(groups[("protocol", a)], base, cpu[("protocol", a)], max_steps, target)
             for a in spec["arms"] if groups.get(("protocol", a)) and base}
+    for a, summ in arms.items():  # the ablation: each arm against the arm its one change is made on
+        parent = ARMS[a].parent
+        if parent is not None and groups.get(("protocol", parent)):
+            pv = paired(groups[("protocol", a)], groups[("protocol", parent)])
+            pv["parent_only"] = pv.pop("stock_only")
+            summ["paired_vs_parent"] = {"parent": parent, **pv}
     sweep = []
     for level in spec["noise_levels"]:
         group = "protocol" if level == spec["noise_standard"] else f"noise{level}"
@@ -139,6 +151,14 @@ def table(result: dict) -> str:
                     f"{_ci(pv['difference_ci95_objects'])} | {pv['p']:.3g} ({pv['arm_only']} / {pv['stock_only']}) | "
                     f"{'n/a' if rot is None else f'{rot:.1f}'} | {a['matching_steps']:.1f} | "
                     f"{term_mean} ({100 * term['fraction_terminal']:.0f} %) |")
+    ablation = [(n, a["paired_vs_parent"]) for n, a in result["arms"].items() if "paired_vs_parent" in a]
+    if ablation:
+        rows += ["", "One change at a time: each arm against its parent, on the same episodes.", "",
+                 "| arm | its one change | parent | - parent (points) | 95 % CI, objects | "
+                 "McNemar p (arm-only / parent-only) |", "|---|---|---|---|---|---|"]
+        rows += [f"| {n} | {result['changes'][n]['change']} | {pv['parent']} | {100 * pv['difference']:+.1f} | "
+                 f"{_ci(pv['difference_ci95_objects'])} | {pv['p']:.3g} ({pv['arm_only']} / {pv['parent_only']}) |"
+                 for n, pv in ablation]
     rows += ["", f"| arm | matching steps to stock's accuracy after {result['contacts']} "
              f"({_pct(result['stock_accuracy_at_contacts'])} %) | 95 % CI, objects |", "|---|---|---|"]
     for name, a in result["arms"].items():
