@@ -66,3 +66,26 @@ def test_max_memory_reaches_the_monty_interpreter(tmp_path):
                        capture_output=True, text=True, env={**env, "RANKORDER_MONTY_PYTHON": str(fake)}, timeout=120)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "limit").read_text().strip() == str(3 * 2**30)
+
+
+def test_a_stopped_monty_interpreter_s_own_line_is_the_only_one(tmp_path):
+    """rankorder.monty prints "rankorder: terminated" and exits 143 itself: the wrapper adds no second line."""
+    import signal
+    import time
+
+    fake = tmp_path / "python"
+    fake.write_text(f"#!/bin/sh\ntrap 'kill $!; echo \"rankorder: terminated\" >&2; exit 143' TERM\necho $$ > {tmp_path / 'pid'}\n"
+                    "sleep 300 &\nwait\n")
+    fake.chmod(0o755)
+    p = subprocess.Popen([sys.executable, "-m", "rankorder", "monty", "benchmark"], stderr=subprocess.PIPE, text=True,
+                         env={**os.environ, "RANKORDER_MONTY_PYTHON": str(fake)})
+    try:
+        for _ in range(600):
+            if (tmp_path / "pid").is_file() and (tmp_path / "pid").read_text().strip():
+                break
+            time.sleep(0.1)
+        p.send_signal(signal.SIGTERM)
+        assert p.wait(timeout=90) == 143
+        assert p.stderr.read().strip().splitlines() == ["rankorder: terminated"]
+    finally:
+        p.kill()

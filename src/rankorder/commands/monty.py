@@ -43,13 +43,15 @@ def run_in_monty(args: list[str]) -> int:
     child = subprocess.Popen([str(monty_python()), "-m", "rankorder.monty", *args], env=env)
     try:
         return child.wait()
-    except BaseException:  # Ctrl-C or SIGTERM here: the child stops too, and says so itself
+    except BaseException:  # Ctrl-C or SIGTERM here: the child stops too
         if child.poll() is None:
             child.send_signal(signal.SIGTERM)
             try:
                 child.wait(timeout=60)
             except subprocess.TimeoutExpired:
                 child.kill()
+        if child.returncode in (130, 143):  # rankorder.monty stopped and said so itself: one line, its code
+            raise SystemExit(child.returncode) from None
         raise
 
 
