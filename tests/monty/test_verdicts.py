@@ -85,6 +85,25 @@ def test_h2_compares_the_drop_under_noise_with_stock():
     assert _result(protocol, missing)["verdicts"]["packet"]["H2"]["verdict"] == "no evidence at this budget"
 
 
+def test_h2_a_smaller_drop_from_below_stock_is_not_support_nor_a_larger_one_from_above_against():
+    quarter = lambda s, r, o: 6 if r % 4 == 0 else None  # noqa: E731  (right on rotations 0, 4 and 8: 30 %)
+    sweep = {(lv, n): _arm(rule, seeds=1) for lv in LEVELS[1:] for n, rule in
+             (("stock", stock_rule if lv < LEVELS[-1] else (lambda s, r, o: None)), ("packet", quarter))}
+    low = _result({"stock": _arm(stock_rule), "packet": _arm(quarter)}, sweep)["verdicts"]["packet"]["H2"]
+    assert low["verdict"] == "smaller drop, from a lower start"      # drops 0 of 30 points, stock 50 of 50
+    assert "-50.0 points" in low["basis"] and "at 0.002 m, arm - stock -20.0 points" in low["basis"]
+    # the reverse: above stock at the lowest noise, at stock's level at the highest
+    sweep = {(lv, n): _arm(rule, seeds=1) for lv in LEVELS[1:] for n, rule in
+             (("stock", quarter), ("packet", stock_rule if lv < LEVELS[-1] else quarter))}
+    high = _result({"stock": _arm(quarter), "packet": _arm(stock_rule)}, sweep)["verdicts"]["packet"]["H2"]
+    assert high["verdict"] == "larger drop, from a higher start"
+    # from the same start, the same drops keep their plain words
+    sweep = {(lv, n): _arm(rule, seeds=1) for lv in LEVELS[1:] for n, rule in
+             (("stock", stock_rule if lv < LEVELS[-1] else (lambda s, r, o: None)), ("packet", stock_rule))}
+    same = _result({"stock": _arm(stock_rule), "packet": _arm(stock_rule)}, sweep)["verdicts"]["packet"]["H2"]
+    assert same["verdict"] == "supports"
+
+
 def test_the_docs_block_shows_every_verdict():
     result = _result({"stock": _arm(stock_rule), "packet": _arm(lambda s, r, o: 2)})
     text = verdicts.table(result["verdicts"])

@@ -16,7 +16,11 @@ then rests on a few objects and does not generalise over them.
   target recomputed in each resample; the paper predicts fewer.
 - H2 (noise): the drop in accuracy from the lowest to the highest location
   noise, arm minus stock, on seed 0's paired episodes, bootstrapped over
-  objects; the paper predicts a smaller drop.
+  objects; the paper predicts a smaller drop. An arm that starts below stock
+  at the lowest noise (the interval over objects of its difference there below
+  zero) has less to lose: a smaller drop is then "smaller drop, from a lower
+  start", not support; a larger drop from above stock is "larger drop, from a
+  higher start", not evidence against.
 """
 
 from __future__ import annotations
@@ -93,9 +97,17 @@ def _h2(groups: dict, arm: str, levels: list[float], standard: float) -> dict:
     a, s = stats.paired(joined(arm), joined("stock"))
     point = drop(a) - drop(s)
     lo, hi = stats.bootstrap(a, s, lambda x, y: drop(x) - drop(y))
+    start = stats.accuracy(a) - stats.accuracy(s)
+    start_ci = stats.bootstrap(a, s, lambda x, y: stats.accuracy(x) - stats.accuracy(y))
     basis = (f"accuracy drop from {lo_l} to {hi_l} m, arm - stock: {100 * point:+.1f} points, "
-             f"95 % CI over objects {_fmt_ci([lo, hi], 100, '+.1f')}, {len(a)} paired episodes")
-    return {"verdict": _word(lo, hi, favours_low=True), "basis": basis}
+             f"95 % CI over objects {_fmt_ci([lo, hi], 100, '+.1f')}, {len(a)} paired episodes; at {lo_l} m, "
+             f"arm - stock {100 * start:+.1f} points, {_fmt_ci(start_ci, 100, '+.1f')}")
+    word = _word(lo, hi, favours_low=True)
+    if start_ci[0] is not None and word == "supports" and start_ci[1] < 0:
+        word = "smaller drop, from a lower start"     # less to lose, not a more graceful degradation
+    elif start_ci[0] is not None and word == "against" and start_ci[0] > 0:
+        word = "larger drop, from a higher start"     # more to lose
+    return {"verdict": word, "basis": basis}
 
 
 def _fmt_ci(pair, scale, fmt) -> str:
