@@ -1,9 +1,10 @@
 """The protocol's numbers from its tasks' records: statistics that fit a paired design, the table, the figure.
 
 Every arm is evaluated on the same episodes (object x rotation x seed), so an
-arm is compared with stock episode by episode: an exact McNemar test on the
-discordant pairs, and the accuracy difference with a 95 % bootstrap interval
-resampling objects (the unit the result should generalise over). Seeds share
+arm is compared with stock episode by episode, and with its parent (the arm its
+one change is made on) likewise: an exact McNemar test on the discordant pairs,
+and the accuracy difference with a 95 % bootstrap interval resampling objects
+(the unit the result should generalise over). Seeds share
 nothing but the protocol, so they are pooled, not treated as replicates.
 """
 
