@@ -209,7 +209,7 @@ def figure(result: dict, path: Path) -> None:
     ax1.set_ylabel("accuracy (most likely object)")
     ax1.set_ylim(0, 1.02)
     if result["arms"]:
-        ax1.legend(fontsize=8)
+        ax1.legend(fontsize=8, ncol=2, loc="lower right")  # below the curves, above chance
     for name in result["arms"]:
         pts = [(lv["location_noise_m"] * 1000, lv["arms"][name]["accuracy"]) for lv in result["noise_sweep"]
                if name in lv["arms"]]
