@@ -32,12 +32,14 @@ def test_arguments_reach_the_monty_interpreter(tmp_path):
                                                       "stock,rankorder", "--quick"]
 
 
-def test_sigterm_stops_the_monty_interpreter_too(tmp_path):
+def _sigterm(tmp_path, script: str):
+    """SIGTERM to ``rankorder monty benchmark`` once its stand-in interpreter (``script``, a shell body that writes
+    its pid to ``tmp_path/pid``) has started: (exit code, stderr lines, the stand-in's pid)."""
     import signal
     import time
 
     fake = tmp_path / "python"
-    fake.write_text(f"#!/bin/sh\necho $$ > {tmp_path / 'pid'}\nexec sleep 300\n")
+    fake.write_text("#!/bin/sh\n" + script)
     fake.chmod(0o755)
     p = subprocess.Popen([sys.executable, "-m", "rankorder", "monty", "benchmark"], stderr=subprocess.PIPE, text=True,
                          env={**os.environ, "RANKORDER_MONTY_PYTHON": str(fake)})
@@ -46,15 +48,21 @@ def test_sigterm_stops_the_monty_interpreter_too(tmp_path):
             if (tmp_path / "pid").is_file() and (tmp_path / "pid").read_text().strip():
                 break
             time.sleep(0.1)
-        child = int((tmp_path / "pid").read_text())
         p.send_signal(signal.SIGTERM)
-        assert p.wait(timeout=90) == 143
-        assert p.stderr.read().strip().splitlines() == ["rankorder: terminated"]
-        time.sleep(0.5)
-        stat = Path(f"/proc/{child}/stat")
-        assert not stat.exists() or stat.read_text().split()[2] == "Z"  # gone (or a zombie waiting to be reaped)
+        code = p.wait(timeout=90)
+        return code, p.stderr.read().strip().splitlines(), int((tmp_path / "pid").read_text())
     finally:
         p.kill()
+
+
+def test_sigterm_stops_the_monty_interpreter_too(tmp_path):
+    import time
+
+    code, lines, child = _sigterm(tmp_path, f"echo $$ > {tmp_path / 'pid'}\nexec sleep 300\n")
+    assert code == 143 and lines == ["rankorder: terminated"]
+    time.sleep(0.5)
+    stat = Path(f"/proc/{child}/stat")
+    assert not stat.exists() or stat.read_text().split()[2] == "Z"  # gone (or a zombie waiting to be reaped)
 
 
 def test_max_memory_reaches_the_monty_interpreter(tmp_path):
@@ -70,22 +78,6 @@ def test_max_memory_reaches_the_monty_interpreter(tmp_path):
 
 def test_a_stopped_monty_interpreter_s_own_line_is_the_only_one(tmp_path):
     """rankorder.monty prints "rankorder: terminated" and exits 143 itself: the wrapper adds no second line."""
-    import signal
-    import time
-
-    fake = tmp_path / "python"
-    fake.write_text(f"#!/bin/sh\ntrap 'kill $!; echo \"rankorder: terminated\" >&2; exit 143' TERM\necho $$ > {tmp_path / 'pid'}\n"
-                    "sleep 300 &\nwait\n")
-    fake.chmod(0o755)
-    p = subprocess.Popen([sys.executable, "-m", "rankorder", "monty", "benchmark"], stderr=subprocess.PIPE, text=True,
-                         env={**os.environ, "RANKORDER_MONTY_PYTHON": str(fake)})
-    try:
-        for _ in range(600):
-            if (tmp_path / "pid").is_file() and (tmp_path / "pid").read_text().strip():
-                break
-            time.sleep(0.1)
-        p.send_signal(signal.SIGTERM)
-        assert p.wait(timeout=90) == 143
-        assert p.stderr.read().strip().splitlines() == ["rankorder: terminated"]
-    finally:
-        p.kill()
+    code, lines, _ = _sigterm(tmp_path, "trap 'kill $!; echo \"rankorder: terminated\" >&2; exit 143' TERM\n"
+                                        f"echo $$ > {tmp_path / 'pid'}\nsleep 300 &\nwait\n")
+    assert code == 143 and lines == ["rankorder: terminated"]
