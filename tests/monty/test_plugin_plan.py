@@ -36,6 +36,10 @@ def test_the_sweep_runs_arm_by_arm_with_every_level_of_an_arm_together():
         at = [k for k, t in enumerate(order) if t["arm"] == a]
         assert at == list(range(at[0], at[0] + len(at)))
         assert {t["location_noise"] for k, t in enumerate(order) if t["arm"] == a} == set(s.noise_levels[1:])
+    # by priority itself, not by the order tasks are submitted in: Dask does not keep that order among equals
+    per_arm = [sorted({t["priority"] for t in sweep if t["arm"] == a}) for a in s.arms]
+    assert all(len(p) == 1 for p in per_arm) and [p[0] for p in per_arm] == sorted((p[0] for p in per_arm), reverse=True)
+    assert len({p[0] for p in per_arm}) == len(s.arms)
     assert max(t["priority"] for t in sweep) < min(t["priority"] for t in todo if t.get("group") == "protocol")
 
 
